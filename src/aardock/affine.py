@@ -1,0 +1,131 @@
+"""Affine cascade of Su et al. 2018 (eqs 6-8, App. B), re-derived on the exact eqs 2-5.
+
+    dVk = fVk + BVk dT                 BVk = Tmax cos(alpha_k + sigma) cos(beta_k) / m
+    dX1 = F1 + B1 X2,  X1 = [y, z]     B1 = diag(Vk, -Vk)
+    dX2 = F2 + B2 t,   X2 = [chi, gamma], t = [alpha_k sin mu, alpha_k cos mu]
+                                       B2 = Q S cLa / (m Vk) diag(1 / cos gamma, 1)
+    dX3 = F3 + B3 X4,  X3 = [alpha_k, beta_k, mu], X4 = [p, q, r]   B3 from eq 4
+    dX4 = F4 + B4 Uact, Uact = [da, de, dr]                         B4 = Q S (inertia mix) (b, c) c_delta
+
+The flow angles in X3 are the path (ground-velocity) angles alpha_k, beta_k, so eq 4 is exact and
+every wind effect (alpha_w, beta_w, the wind-rate damping, the part of lift that acts along the
+air-relative rather than the ground-relative normal) sits in the lumped disturbances F_i, as the
+paper intends. Q is the dynamic pressure of the measured airspeed.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from .aircraft import (
+    AC_B,
+    AC_C,
+    AC_M,
+    AC_S,
+    AC_SIGMA,
+    CLA,
+    CMDE,
+    CNDA,
+    CNDR,
+    ClDA,
+    ClDR,
+    max_thrust,
+)
+from .flightpath import (
+    FS_ALPHA_K,
+    FS_BETA_K,
+    FS_CHI,
+    FS_GAMMA,
+    FS_MU,
+    FS_V,
+    FS_VK,
+    PD_ALPHA,
+    PD_CHI,
+    PD_GAMMA,
+    PD_MU,
+    PD_P,
+    PD_R,
+    PD_VK,
+    PD_Y,
+    PD_Z,
+    attitude_kinematics,
+    body_forces,
+    flight_state,
+    inertia_coefficients,
+    path_frame_forces,
+    rate_dynamics,
+)
+
+
+@njit(cache=True)
+def loop_matrices(fs, rho, ac, c, B1, B2, B3, B4):
+    """Input matrices of the cascade at the flight state fs; returns BVk.
+
+    B1, B2: diagonals (2,), B3, B4: (3, 3); c: scratch (9,) for the inertia coefficients.
+    """
+    m = ac[AC_M]
+    vk, gam = fs[FS_VK], fs[FS_GAMMA]
+    ak, bk = fs[FS_ALPHA_K], fs[FS_BETA_K]
+    qs = 0.5 * rho * fs[FS_V] ** 2 * ac[AC_S]
+    B1[0], B1[1] = vk, -vk
+    k2 = qs * ac[CLA] / (m * vk)
+    B2[0], B2[1] = k2 / math.cos(gam), k2
+    ca, sa, cb, sb = math.cos(ak), math.sin(ak), math.cos(bk), math.sin(bk)
+    B3[0, 0], B3[0, 1], B3[0, 2] = -ca * sb / cb, 1.0, -sa * sb / cb
+    B3[1, 0], B3[1, 1], B3[1, 2] = sa, 0.0, -ca
+    B3[2, 0], B3[2, 1], B3[2, 2] = ca / cb, 0.0, sa / cb
+    inertia_coefficients(ac, c)
+    lb, mc = qs * ac[AC_B], qs * ac[AC_C]
+    B4[0, 0] = lb * (c[2] * ac[ClDA] + c[3] * ac[CNDA])
+    B4[0, 1] = 0.0
+    B4[0, 2] = lb * (c[2] * ac[ClDR] + c[3] * ac[CNDR])
+    B4[1, 0], B4[1, 1], B4[1, 2] = 0.0, mc * c[6] * ac[CMDE], 0.0
+    B4[2, 0] = lb * (c[3] * ac[ClDA] + c[8] * ac[CNDA])
+    B4[2, 1] = 0.0
+    B4[2, 2] = lb * (c[3] * ac[ClDR] + c[8] * ac[CNDR])
+    return max_thrust(rho, ac) * math.cos(ak + ac[AC_SIGMA]) * cb / m
+
+
+@njit(cache=True)
+def lumped_disturbances(x, u, wind_ned, wind_rates, rho, g, ac, work, fs, out):
+    """Explicit lumped terms [fVk, F1(2), F2(2), F3(3), F4(3)] in the PD_* layout (App. B).
+
+    fVk and F4 are the derivatives with the input set to zero (the loops are affine in dT and
+    Uact); F2 removes the lift part Q S cLa alpha_k from the kinematic-frame normal force; F3 is
+    eq 4 without the body-rate terms. work >= 60 floats.
+    """
+    m = ac[AC_M]
+    u0 = work[48:52]
+    u0[0], u0[1], u0[2], u0[3] = u[0], u[1], u[2], 0.0
+    F = work[52:55]
+    M = work[55:58]
+    body_forces(x, u0, wind_ned, wind_rates, rho, ac, work, F, M)
+    flight_state(x, wind_ned, work[18:27], fs)
+    Fk = work[27:30]
+    path_frame_forces(fs, F, work[30:39].reshape((3, 3)), Fk)
+    vk, gam, chi, mu = fs[FS_VK], fs[FS_GAMMA], fs[FS_CHI], fs[FS_MU]
+    out[PD_VK] = Fk[0] / m - g * math.sin(gam)
+    out[PD_Y] = vk * math.cos(gam) * math.sin(chi) - vk * chi
+    out[PD_Z] = -vk * math.sin(gam) + vk * gam
+    # full-force path rates (thrust included: it is not an input of the X2 loop)
+    T = max_thrust(rho, ac) * u[3]
+    Ck = work[30:39].reshape((3, 3))
+    tb0, tb2 = T * math.cos(ac[AC_SIGMA]), -T * math.sin(ac[AC_SIGMA])
+    fy = Fk[1] + Ck[1, 0] * tb0 + Ck[1, 2] * tb2
+    fz = Fk[2] + Ck[2, 0] * tb0 + Ck[2, 2] * tb2
+    cm, sm = math.cos(mu), math.sin(mu)
+    lift_lin = 0.5 * rho * fs[FS_V] ** 2 * ac[AC_S] * ac[CLA] * fs[FS_ALPHA_K]
+    dchi = (cm * fy - sm * fz) / (m * vk * math.cos(gam))
+    dgam = -((sm * fy + cm * fz) / m + g * math.cos(gam)) / vk
+    out[PD_CHI] = (cm * fy - sm * (fz + lift_lin)) / (m * vk * math.cos(gam))
+    out[PD_GAMMA] = -((sm * fy + cm * (fz + lift_lin)) / m + g * math.cos(gam)) / vk
+    attitude_kinematics(fs[FS_ALPHA_K], fs[FS_BETA_K], mu, gam, 0.0, 0.0, 0.0, dchi, dgam,
+                        out[PD_ALPHA:PD_MU + 1])
+    # moments with the surfaces at zero
+    u0[0], u0[1], u0[2], u0[3] = 0.0, 0.0, 0.0, u[3]
+    body_forces(x, u0, wind_ned, wind_rates, rho, ac, work, F, M)
+    c = work[39:48]
+    inertia_coefficients(ac, c)
+    rate_dynamics(x[10], x[11], x[12], M, c, out[PD_P:PD_R + 1])

@@ -1,0 +1,231 @@
+"""Aircraft data (validated) and the aerodynamic and propulsive model of Su et al. 2018, App. A.
+
+Coefficients, stability-axis style, as in App. A plus the static-stability term cm_alpha:
+
+    cL = cL0 + cLa a + cLa2 a^2 + cLq q' c/(2V) + cLde de          L = Q S cL
+    cD = cD0 + cDa a + cDa2 a^2                                    D = Q S cD
+    cC = cC0 + cCb b + cCp p' b/(2V) + cCr r' b/(2V) + cCda da + cCdr dr
+    cl = cl0 + clb b + clp p' b/(2V) + clr r' b/(2V) + clda da + cldr dr      l = Q S b cl
+    cm = cm0 + cma a + cmq q' c/(2V) + cmde de                                m = Q S c cm
+    cn = cn0 + cnb b + cnp p' b/(2V) + cnr r' b/(2V) + cnda da + cndr dr      n = Q S b cn
+
+with a, b, V the air-relative angle of attack, sideslip and airspeed and p' = p - pw etc. the body
+rates relative to the wind-induced rates (Etkin, Dynamics of Atmospheric Flight, sec. 7.8).
+Thrust T = Tmax dT along the body x axis tilted up by sigma; Tmax = T_SL (rho/rho_SL)^n.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from .atmosphere import RHO0
+from .datafiles import data_names, read_data
+
+_STRICT = ConfigDict(extra="forbid", frozen=True)
+Finite = dict(allow_inf_nan=False)
+
+
+class MassData(BaseModel):
+    model_config = _STRICT
+    mass_kg: float = Field(gt=0, **Finite)
+    ix_kgm2: float = Field(gt=0, **Finite)
+    iy_kgm2: float = Field(gt=0, **Finite)
+    iz_kgm2: float = Field(gt=0, **Finite)
+    ixz_kgm2: float = Field(**Finite)
+
+
+class GeometryData(BaseModel):
+    model_config = _STRICT
+    wing_area_m2: float = Field(gt=0, **Finite)
+    span_m: float = Field(gt=0, **Finite)
+    chord_m: float = Field(gt=0, **Finite)
+    probe_body_m: tuple[float, float, float]
+    nose_body_m: tuple[float, float, float]
+
+
+AERO_NAMES = (
+    "cD0 cDa cDa2 cL0 cLa cLa2 cLq cLde cm0 cma cmq cmde cC0 cCb cCp cCr cCda cCdr "
+    "cl0 clb clp clr clda cldr cn0 cnb cnp cnr cnda cndr"
+).split()
+
+
+class AeroData(BaseModel):
+    model_config = _STRICT
+    cD0: float = Field(ge=0, **Finite)
+    cDa: float = Field(**Finite)
+    cDa2: float = Field(ge=0, **Finite)
+    cL0: float = Field(**Finite)
+    cLa: float = Field(gt=0, **Finite)
+    cLa2: float = Field(**Finite)
+    cLq: float = Field(**Finite)
+    cLde: float = Field(**Finite)
+    cm0: float = Field(**Finite)
+    cma: float = Field(**Finite)
+    cmq: float = Field(**Finite)
+    cmde: float = Field(**Finite)
+    cC0: float = Field(**Finite)
+    cCb: float = Field(**Finite)
+    cCp: float = Field(**Finite)
+    cCr: float = Field(**Finite)
+    cCda: float = Field(**Finite)
+    cCdr: float = Field(**Finite)
+    cl0: float = Field(**Finite)
+    clb: float = Field(**Finite)
+    clp: float = Field(**Finite)
+    clr: float = Field(**Finite)
+    clda: float = Field(**Finite)
+    cldr: float = Field(**Finite)
+    cn0: float = Field(**Finite)
+    cnb: float = Field(**Finite)
+    cnp: float = Field(**Finite)
+    cnr: float = Field(**Finite)
+    cnda: float = Field(**Finite)
+    cndr: float = Field(**Finite)
+
+
+class PropulsionData(BaseModel):
+    model_config = _STRICT
+    thrust_sl_n: float = Field(gt=0, **Finite)
+    lapse_exponent: float = Field(ge=0, le=2, **Finite)
+    sigma_deg: float = Field(ge=-20, le=20, **Finite)
+
+
+class ActuatorLimits(BaseModel):
+    model_config = _STRICT
+    elevator_limit_deg: float = Field(gt=0, le=60, **Finite)
+    aileron_limit_deg: float = Field(gt=0, le=60, **Finite)
+    rudder_limit_deg: float = Field(gt=0, le=60, **Finite)
+    throttle_min: float = Field(ge=0, le=1, **Finite)
+    throttle_max: float = Field(gt=0, le=1, **Finite)
+
+
+class AircraftData(BaseModel):
+    """One aircraft data file, validated (a missing or non-physical field is an error naming it)."""
+
+    model_config = _STRICT
+    name: str
+    description: str = ""
+    mass: MassData
+    geometry: GeometryData
+    aero: AeroData
+    propulsion: PropulsionData
+    actuators: ActuatorLimits
+
+
+def known_aircraft() -> list[str]:
+    """Names of the aircraft data files shipped with the package."""
+    return data_names("aircraft")
+
+
+def load_aircraft(name: str) -> AircraftData:
+    """Load and validate ``data/aircraft/<name>.toml``; unknown names list the known ones."""
+    known = [n for n in known_aircraft() if not n.endswith("-geometry")]
+    if name not in known:
+        raise ValueError(f"unknown aircraft {name!r}; known aircraft: {', '.join(known)}")
+    raw = read_data("aircraft", name)
+    try:
+        return AircraftData.model_validate(raw)
+    except ValidationError as exc:
+        raise ValueError(f"aircraft data file {name!r} is invalid:\n{exc}") from None
+
+
+# ---- parameter record for compiled code ------------------------------------------------------
+AC_M, AC_IX, AC_IY, AC_IZ, AC_IXZ, AC_S, AC_B, AC_C, AC_TSL, AC_LAPSE, AC_SIGMA = range(11)
+AC_PROBE = 11  # 3 entries
+AC_NOSE = 14  # 3 entries
+AC_AERO = 17  # len(AERO_NAMES) entries in AERO_NAMES order
+(
+    CD0, CDA, CDA2, CL0, CLA, CLA2, CLQ, CLDE, CM0, CMA, CMQ, CMDE, CC0, CCB, CCP, CCR, CCDA, CCDR,
+    Cl0, ClB, ClP, ClR, ClDA, ClDR, CN0, CNB, CNP, CNR, CNDA, CNDR,
+) = range(AC_AERO, AC_AERO + len(AERO_NAMES))
+AC_SIZE = AC_AERO + len(AERO_NAMES)
+
+
+def aircraft_params(data: AircraftData, scale: dict[str, float] | None = None) -> np.ndarray:
+    """Pack an aircraft into a float64 record for compiled code (SI, rad).
+
+    ``scale`` multiplies named entries (mass, inertia, aero coefficient names) for dispersions.
+    """
+    p = np.zeros(AC_SIZE)
+    m, g = data.mass, data.geometry
+    p[AC_M], p[AC_IX], p[AC_IY], p[AC_IZ], p[AC_IXZ] = (
+        m.mass_kg, m.ix_kgm2, m.iy_kgm2, m.iz_kgm2, m.ixz_kgm2)
+    p[AC_S], p[AC_B], p[AC_C] = g.wing_area_m2, g.span_m, g.chord_m
+    p[AC_TSL] = data.propulsion.thrust_sl_n
+    p[AC_LAPSE] = data.propulsion.lapse_exponent
+    p[AC_SIGMA] = math.radians(data.propulsion.sigma_deg)
+    p[AC_PROBE:AC_PROBE + 3] = g.probe_body_m
+    p[AC_NOSE:AC_NOSE + 3] = g.nose_body_m
+    for i, name in enumerate(AERO_NAMES):
+        p[AC_AERO + i] = getattr(data.aero, name)
+    if scale:
+        index = {"mass": [AC_M], "inertia": [AC_IX, AC_IY, AC_IZ, AC_IXZ]}
+        index.update({n: [AC_AERO + i] for i, n in enumerate(AERO_NAMES)})
+        for key, factor in scale.items():
+            if key not in index:
+                raise ValueError(f"unknown aircraft scale key {key!r}; allowed: {', '.join(index)}")
+            for i in index[key]:
+                p[i] *= factor
+    return p
+
+
+@njit(cache=True)
+def max_thrust(rho, ac):
+    """Tmax = T_SL (rho/rho_SL)^n (assumed density lapse, see the data file), N."""
+    return ac[AC_TSL] * (rho / RHO0) ** ac[AC_LAPSE]
+
+
+@njit(cache=True)
+def aero_coefficients(alpha, beta, V, pr, qr, rr, da, de, dr, ac, out):
+    """App. A coefficients [cL, cD, cC, cl, cm, cn] at air data (rad, m/s) and relative rates."""
+    Vs = max(V, 1e-3)
+    ph = pr * ac[AC_B] / (2.0 * Vs)
+    qh = qr * ac[AC_C] / (2.0 * Vs)
+    rh = rr * ac[AC_B] / (2.0 * Vs)
+    out[0] = ac[CL0] + ac[CLA] * alpha + ac[CLA2] * alpha * alpha + ac[CLQ] * qh + ac[CLDE] * de
+    out[1] = ac[CD0] + ac[CDA] * alpha + ac[CDA2] * alpha * alpha
+    out[2] = ac[CC0] + ac[CCB] * beta + ac[CCP] * ph + ac[CCR] * rh + ac[CCDA] * da + ac[CCDR] * dr
+    out[3] = ac[Cl0] + ac[ClB] * beta + ac[ClP] * ph + ac[ClR] * rh + ac[ClDA] * da + ac[ClDR] * dr
+    out[4] = ac[CM0] + ac[CMA] * alpha + ac[CMQ] * qh + ac[CMDE] * de
+    out[5] = ac[CN0] + ac[CNB] * beta + ac[CNP] * ph + ac[CNR] * rh + ac[CNDA] * da + ac[CNDR] * dr
+
+
+@njit(cache=True)
+def wind_to_body(alpha, beta, xw, yw, zw, out):
+    """Rotate a wind-axis vector into body axes: v_b = C_wb^T v_w (Stevens & Lewis eq 2.3-2)."""
+    ca, sa, cb, sb = math.cos(alpha), math.sin(alpha), math.cos(beta), math.sin(beta)
+    out[0] = ca * cb * xw - ca * sb * yw - sa * zw
+    out[1] = sb * xw + cb * yw
+    out[2] = sa * cb * xw - sa * sb * yw + ca * zw
+
+
+@njit(cache=True)
+def air_data(ua, va, wa):
+    """Airspeed V, angle of attack alpha = atan2(w, u), sideslip beta = asin(v/V) from body air velocity."""
+    V = math.sqrt(ua * ua + va * va + wa * wa)
+    alpha = math.atan2(wa, ua)
+    beta = math.asin(va / V) if V > 1e-9 else 0.0
+    return V, alpha, beta
+
+
+@njit(cache=True)
+def forces_moments(ua, va, wa, p, q, r, pw, qw, rw, u, rho, ac, coef, F, M):
+    """Body-axis aerodynamic + thrust force F (N) and moment M (N m) from body air velocity.
+
+    u = [da, de, dr, dT] (rad, rad, rad, fraction of Tmax). Lift, drag and side force act in wind
+    axes as [-D, C, -L]; moments [Q S b cl, Q S c cm, Q S b cn] in body axes (App. A).
+    """
+    V, alpha, beta = air_data(ua, va, wa)
+    aero_coefficients(alpha, beta, V, p - pw, q - qw, r - rw, u[0], u[1], u[2], ac, coef)
+    qs = 0.5 * rho * V * V * ac[AC_S]
+    wind_to_body(alpha, beta, -qs * coef[1], qs * coef[2], -qs * coef[0], F)
+    T = max_thrust(rho, ac) * u[3]
+    F[0] += T * math.cos(ac[AC_SIGMA])
+    F[2] -= T * math.sin(ac[AC_SIGMA])
+    M[0] = qs * ac[AC_B] * coef[3]
+    M[1] = qs * ac[AC_C] * coef[4]
+    M[2] = qs * ac[AC_B] * coef[5]

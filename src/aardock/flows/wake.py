@@ -1,0 +1,195 @@
+"""Tanker wake: modified horseshoe vortex with a Burnham-Hallock core.
+
+Frame: NED axes aligned with the tanker (flying north, level), origin at the tanker CG.
+The bound vortex lies along the wing at x = 0 from y = -b'/2 to +b'/2 (circulation vector
++y, i.e. lift up); the trailing legs run from x = 0 to x = -inf at y = +-b'/2, z = 0.
+An optional weaker tail horseshoe (assumed span and strength ratios, see kc135r.toml) sits
+at x = -tail_arm. Sources: Dogan et al., J. Aircraft 42(6), 2005 (doi 10.2514/1.7579);
+Burnham & Hallock core; docs/flows-and-hose.md.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+from numba import njit
+from pydantic import BaseModel, ConfigDict, Field
+
+# Parameter-array layout (float64).
+WK_GAMMA = 0          # wing circulation Gamma, m^2/s
+WK_HALF_SPAN = 1      # b'/2, m (trailing-leg lateral position)
+WK_RC0 = 2            # constant core radius (also the floor of the growing core), m
+WK_GROWING = 3        # 1.0: growing core, 0.0: constant core
+WK_GROW_COEFF = 4     # 2.24 in rc = 2.24 sqrt(nu tau)
+WK_NU = 5             # eddy viscosity nu = 0.06 Gamma, m^2/s
+WK_V = 6              # tanker airspeed V, m/s (vortex age tau = aft distance / V)
+WK_TAIL_ON = 7        # 1.0: tail horseshoe included
+WK_TAIL_X = 8         # x of the tail bound vortex (negative: aft of the CG), m
+WK_TAIL_Z = 9         # z of the tail horseshoe, m
+WK_TAIL_HALF_SPAN = 10  # b_tail'/2, m
+WK_TAIL_GAMMA = 11    # tail circulation (signed), m^2/s
+WK_N = 12
+
+
+class WakeSpec(BaseModel):
+    """Validated tanker-wake model description (values from data/tanker/*.toml)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    mass_kg: float = Field(gt=0, description="tanker mass, kg")
+    span_m: float = Field(gt=0, description="geometric wing span b, m")
+    core: Literal["constant", "growing"] = "constant"
+    core_radius_frac_span: float = Field(0.035, gt=0, lt=1, description="rc = frac * b")
+    growing_core_coeff: float = Field(2.24, gt=0, description="rc = coeff sqrt(nu tau)")
+    eddy_viscosity_frac_gamma: float = Field(0.06, gt=0, description="nu = frac * Gamma")
+    tail_enabled: bool = False
+    tail_span_ratio: float = Field(0.35, gt=0, le=1, description="b_tail / b (assumed)")
+    tail_strength_ratio: float = Field(-0.05, ge=-1, le=1, description="Gamma_t / Gamma")
+    tail_arm_m: float = Field(20.0, ge=0, description="tail bound vortex aft of CG, m")
+    tail_z_m: float = Field(0.0, description="tail horseshoe z offset (NED), m")
+
+
+def load_wake_spec(name: str = "kc135r", core: str | None = None) -> WakeSpec:
+    """Build a WakeSpec from ``data/tanker/<name>.toml`` (mass: the refuelling-phase value)."""
+    path = Path(__file__).resolve().parent.parent / "data" / "tanker" / f"{name}.toml"
+    d = tomllib.loads(path.read_text())
+    w, t = d["wake"], d["wake"]["tail"]
+    return WakeSpec(
+        mass_kg=d["mass"]["refuel_phase_mass_kg"],
+        span_m=d["geometry"]["span_m"],
+        core=core or w["core"],
+        core_radius_frac_span=w["core_radius_frac_span"],
+        growing_core_coeff=w["growing_core_coeff"],
+        eddy_viscosity_frac_gamma=w["eddy_viscosity_frac_gamma"],
+        tail_enabled=t["enabled"],
+        tail_span_ratio=t["span_ratio"],
+        tail_strength_ratio=t["strength_ratio"],
+        tail_arm_m=t["arm_m"],
+        tail_z_m=t["z_m"],
+    )
+
+
+def wake_circulation(mass_kg: float, span_m: float, V: float, rho: float, g: float) -> float:
+    """Root circulation of an elliptically loaded wing, Gamma = W / (rho V b'), b' = pi b / 4.
+
+    Lift = weight in level flight (Kutta-Joukowski on the vortex span b'); units m^2/s.
+    """
+    return mass_kg * g / (rho * V * (math.pi * span_m / 4.0))
+
+
+def wake_params(spec: WakeSpec, V: float, rho: float, g: float) -> np.ndarray:
+    """Parameter array (layout ``WK_*``) for ``wake_velocity`` at airspeed V (m/s), rho, g."""
+    if not (V > 0 and rho > 0 and g > 0):
+        raise ValueError(f"V, rho, g must be > 0, got V={V}, rho={rho}, g={g}")
+    gamma = wake_circulation(spec.mass_kg, spec.span_m, V, rho, g)
+    p = np.zeros(WK_N)
+    p[WK_GAMMA] = gamma
+    p[WK_HALF_SPAN] = 0.5 * math.pi * spec.span_m / 4.0
+    p[WK_RC0] = spec.core_radius_frac_span * spec.span_m
+    p[WK_GROWING] = 1.0 if spec.core == "growing" else 0.0
+    p[WK_GROW_COEFF] = spec.growing_core_coeff
+    p[WK_NU] = spec.eddy_viscosity_frac_gamma * gamma
+    p[WK_V] = V
+    p[WK_TAIL_ON] = 1.0 if spec.tail_enabled else 0.0
+    p[WK_TAIL_X] = -spec.tail_arm_m
+    p[WK_TAIL_Z] = spec.tail_z_m
+    p[WK_TAIL_HALF_SPAN] = p[WK_HALF_SPAN] * spec.tail_span_ratio
+    p[WK_TAIL_GAMMA] = gamma * spec.tail_strength_ratio
+    return p
+
+
+@njit(cache=True)
+def segment_velocity(px, py, pz, ax, ay, az, bx, by, bz, gamma, rc, out3):
+    """Add the induced velocity of a straight vortex segment A->B at P to ``out3`` (m/s).
+
+    V = Gamma/(4 pi) * h/(h^2 + rc^2) * (cos thA - cos thB) along dl x r, h the distance of
+    P from the line (Biot-Savart with a Burnham-Hallock core; Dogan et al. 2005).
+    Written as Gamma/(4 pi) (cos thA - cos thB)/(h^2 + rc^2) * (dl x rA)/|dl|: no 1/h.
+    """
+    dlx, dly, dlz = bx - ax, by - ay, bz - az
+    l = math.sqrt(dlx * dlx + dly * dly + dlz * dlz)
+    rax, ray, raz = px - ax, py - ay, pz - az
+    rbx, rby, rbz = px - bx, py - by, pz - bz
+    ra = math.sqrt(rax * rax + ray * ray + raz * raz)
+    rb = math.sqrt(rbx * rbx + rby * rby + rbz * rbz)
+    cx = dly * raz - dlz * ray
+    cy = dlz * rax - dlx * raz
+    cz = dlx * ray - dly * rax
+    h2 = (cx * cx + cy * cy + cz * cz) / (l * l)
+    cos_a = 0.0 if ra == 0.0 else (dlx * rax + dly * ray + dlz * raz) / (l * ra)
+    cos_b = 0.0 if rb == 0.0 else (dlx * rbx + dly * rby + dlz * rbz) / (l * rb)
+    k = gamma / (4.0 * math.pi) * (cos_a - cos_b) / ((h2 + rc * rc) * l)
+    out3[0] += k * cx
+    out3[1] += k * cy
+    out3[2] += k * cz
+
+
+@njit(cache=True)
+def semi_infinite_velocity(px, py, pz, ax, ay, az, ex, ey, ez, gamma, rc, out3):
+    """Add the velocity of a semi-infinite vortex from A along unit vector e to ``out3`` (m/s).
+
+    Segment formula with cos thB = -1: V = Gamma/(4 pi) (cos thA + 1)/(h^2 + rc^2) (e x rA).
+    """
+    rax, ray, raz = px - ax, py - ay, pz - az
+    ra = math.sqrt(rax * rax + ray * ray + raz * raz)
+    cx = ey * raz - ez * ray
+    cy = ez * rax - ex * raz
+    cz = ex * ray - ey * rax
+    h2 = cx * cx + cy * cy + cz * cz
+    cos_a = 0.0 if ra == 0.0 else (ex * rax + ey * ray + ez * raz) / ra
+    k = gamma / (4.0 * math.pi) * (cos_a + 1.0) / (h2 + rc * rc)
+    out3[0] += k * cx
+    out3[1] += k * cy
+    out3[2] += k * cz
+
+
+@njit(cache=True)
+def core_radius(aft_m, params):
+    """Core radius (m) at a point ``aft_m`` metres behind a bound vortex.
+
+    Constant: rc0 = 0.035 b. Growing: rc = max(rc0, 2.24 sqrt(nu tau)), tau = aft/V,
+    nu = 0.06 Gamma (flows-and-hose.md); the core of a leg is taken at the point's station.
+    """
+    rc0 = params[WK_RC0]
+    if params[WK_GROWING] == 0.0 or aft_m <= 0.0:
+        return rc0
+    rc = params[WK_GROW_COEFF] * math.sqrt(params[WK_NU] * aft_m / params[WK_V])
+    return rc if rc > rc0 else rc0
+
+
+@njit(cache=True)
+def _horseshoe(x, y, z, x0, z0, half, gamma, rc_bound, rc_leg, out3):
+    # bound vortex -half -> +half along +y at (x0, z0); right leg from (x0, +half) to -x inf;
+    # left leg from -x inf to (x0, -half) == minus a semi-infinite leg from (x0, -half) to -x.
+    segment_velocity(x, y, z, x0, -half, z0, x0, half, z0, gamma, rc_bound, out3)
+    semi_infinite_velocity(x, y, z, x0, half, z0, -1.0, 0.0, 0.0, gamma, rc_leg, out3)
+    semi_infinite_velocity(x, y, z, x0, -half, z0, -1.0, 0.0, 0.0, -gamma, rc_leg, out3)
+
+
+@njit(cache=True)
+def wake_velocity_xyz(x, y, z, params, out3):
+    """Wake-induced velocity (m/s, NED) at (x, y, z) m relative to the tanker CG; writes out3."""
+    out3[0] = 0.0
+    out3[1] = 0.0
+    out3[2] = 0.0
+    rc0 = params[WK_RC0]
+    _horseshoe(x, y, z, 0.0, 0.0, params[WK_HALF_SPAN], params[WK_GAMMA],
+               rc0, core_radius(-x, params), out3)
+    if params[WK_TAIL_ON] != 0.0:
+        xt = params[WK_TAIL_X]
+        _horseshoe(x, y, z, xt, params[WK_TAIL_Z], params[WK_TAIL_HALF_SPAN],
+                   params[WK_TAIL_GAMMA], rc0, core_radius(xt - x, params), out3)
+
+
+@njit(cache=True)
+def wake_velocity(p_rel, params, out3):
+    """Wake-induced velocity (m/s, NED) at ``p_rel`` (3,) m relative to the tanker CG.
+
+    Sum of the horseshoe segments (Biot-Savart with a Burnham-Hallock core, Dogan et al.
+    2005); downwash (+z) between the legs behind the wing, upwash outboard.
+    """
+    wake_velocity_xyz(p_rel[0], p_rel[1], p_rel[2], params, out3)
