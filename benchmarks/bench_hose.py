@@ -102,7 +102,10 @@ def main():
         costs.append(best)
         print(f"  {n:3d}   {best:7.4f}   {best / (steps * n) * 1e9:9.1f}")
     slope = np.polyfit(np.log(ns), np.log(costs), 1)[0]
-    print(f"  log-log slope of cost vs N: {slope:.3f}")
+    tail = np.polyfit(np.log(ns[-2:]), np.log(costs[-2:]), 1)[0]
+    b, a = np.polyfit(ns, np.array(costs) / steps, 1)
+    print(f"  log-log slope of cost vs N: {slope:.3f} (N = 10-80), {tail:.3f} (N = 40-80)")
+    print(f"  linear fit per step: {a * 1e9:.0f} ns + {b * 1e9:.1f} ns x N")
 
     print("\nlargest stable step (RK4, 30 s, kick must decay), bisection:")
     for n in ns:

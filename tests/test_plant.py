@@ -79,7 +79,7 @@ def test_affine_split_is_exact(ac, s, u, w):
     lumped_disturbances(x, u, wind, wr, RHO, G, ac, np.zeros(64), fs, F)
     B1, B2, B3, B4 = np.zeros(2), np.zeros(2), np.zeros((3, 3)), np.zeros((3, 3))
     bvk = loop_matrices(fs, RHO, ac, np.zeros(9), B1, B2, B3, B4)
-    ak, mu = fs[3], fs[5]
+    ak, mu = fs[3] + 0.13 / 5.84, fs[5]  # zero-lift reference, alpha_0 = -cL0/cLa
     t = np.array([ak * math.sin(mu), ak * math.cos(mu)])
     total = F.copy()
     total[0] += bvk * u[3]

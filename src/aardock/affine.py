@@ -2,7 +2,7 @@
 
     dVk = fVk + BVk dT                 BVk = Tmax cos(alpha_k + sigma) cos(beta_k) / m
     dX1 = F1 + B1 X2,  X1 = [y, z]     B1 = diag(Vk, -Vk)
-    dX2 = F2 + B2 t,   X2 = [chi, gamma], t = [alpha_k sin mu, alpha_k cos mu]
+    dX2 = F2 + B2 t,   X2 = [chi, gamma], t = [a sin mu, a cos mu], a = alpha_k - alpha_0
                                        B2 = Q S cLa / (m Vk) diag(1 / cos gamma, 1)
     dX3 = F3 + B3 X4,  X3 = [alpha_k, beta_k, mu], X4 = [p, q, r]   B3 from eq 4
     dX4 = F4 + B4 Uact, Uact = [da, de, dr]                         B4 = Q S (inertia mix) (b, c) c_delta
@@ -11,6 +11,12 @@ The flow angles in X3 are the path (ground-velocity) angles alpha_k, beta_k, so 
 every wind effect (alpha_w, beta_w, the wind-rate damping, the part of lift that acts along the
 air-relative rather than the ground-relative normal) sits in the lumped disturbances F_i, as the
 paper intends. Q is the dynamic pressure of the measured airspeed.
+
+Deviation from the paper: t measures the angle of attack from the zero-lift line,
+alpha_0 = -cL0/cLa, so that lift Q S cLa (alpha_k - alpha_0) is exactly linear in t. With the
+paper's t = alpha [sin mu, cos mu] the constant lift Q S cL0 would rotate with mu inside F2, so
+the "disturbance" would depend on the control itself (cL0 = 0.13 is most of the Learjet's cruise
+lift).
 """
 
 from __future__ import annotations
@@ -25,6 +31,7 @@ from .aircraft import (
     AC_M,
     AC_S,
     AC_SIGMA,
+    CL0,
     CLA,
     CMDE,
     CNDA,
@@ -57,6 +64,20 @@ from .flightpath import (
     path_frame_forces,
     rate_dynamics,
 )
+
+
+@njit(cache=True)
+def zero_lift_alpha(ac):
+    """alpha_0 = -cL0 / cLa (rad), the angle of attack of zero lift."""
+    return -ac[CL0] / ac[CLA]
+
+
+@njit(cache=True)
+def virtual_input(fs, ac, out):
+    """t = (alpha_k - alpha_0) [sin mu, cos mu] (eq 6 with the zero-lift reference)."""
+    a = fs[FS_ALPHA_K] - zero_lift_alpha(ac)
+    out[0] = a * math.sin(fs[FS_MU])
+    out[1] = a * math.cos(fs[FS_MU])
 
 
 @njit(cache=True)
@@ -116,7 +137,7 @@ def lumped_disturbances(x, u, wind_ned, wind_rates, rho, g, ac, work, fs, out):
     fy = Fk[1] + Ck[1, 0] * tb0 + Ck[1, 2] * tb2
     fz = Fk[2] + Ck[2, 0] * tb0 + Ck[2, 2] * tb2
     cm, sm = math.cos(mu), math.sin(mu)
-    lift_lin = 0.5 * rho * fs[FS_V] ** 2 * ac[AC_S] * ac[CLA] * fs[FS_ALPHA_K]
+    lift_lin = 0.5 * rho * fs[FS_V] ** 2 * ac[AC_S] * ac[CLA] * (fs[FS_ALPHA_K] - zero_lift_alpha(ac))
     dchi = (cm * fy - sm * fz) / (m * vk * math.cos(gam))
     dgam = -((sm * fy + cm * fz) / m + g * math.cos(gam)) / vk
     out[PD_CHI] = (cm * fy - sm * (fz + lift_lin)) / (m * vk * math.cos(gam))

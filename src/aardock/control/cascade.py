@@ -1,0 +1,247 @@
+"""The back-stepping cascade shared by BHOSM and FLC (Su et al. 2018, eqs 12-28 and 48).
+
+Loops, all with Han's TD for command derivatives and a super-twisting HOSMO for each lumped
+disturbance (layout [Vk, y, z, chi, gamma, alpha_k, beta_k, mu, p, q, r], as PD_* of
+``flightpath``):
+
+    nu1  = B1^-1 (-F1^ + dX1*/dt - H1 e1)                          X2 command   (14)
+    t*   = B2^-1 (-F2^ + dnu1/dt - H2 e2 - c2)                     virtual input (17)
+    X3*  = [alpha_0 + sign(t2*) |t*|, 0, atan(t1*/t2*)]             (eq 8 map)
+    nu3  = B3^-1 (-F3^ + dX3*/dt - H3 e3 - c3)                     X4 command   (20)
+    Uact = B4^-1 (-F4^ + dnu3/dt - w4 - c4)                        surfaces     (23)
+    dT   = BVk^-1 (-fVk^ + dVk*/dt - HVk eVk)                      throttle     (26)
+
+BHOSM: rate law w4 = b sig(e4)^1/2 + integral a sign(e4) dt (super-twisting) and the back-stepping
+cross terms c_(i+1) = (B_i J_i)^T e_i / |B_i J_i|^2 (J_2 = dt/dX3, the map of the 3-D attitude
+error into the 2-D virtual input; J_1 = J_3 = I). These are the Lyapunov cross terms of
+V = sum_i (w_i/2)|e_i|^2 with scalar weights w_(i+1) = w_i |B_i J_i|^2: the paper's unweighted
+-B_i^T e_i (w_i = 1) couples e1 and e2 at Vk = 200 rad/s, far beyond the inner loops. FLC
+(eq 48): w4 = H4 e4 and no cross terms.
+
+Command filtering: every command nu_i passes through its TD, and the next loop's error uses the
+TD's filtered command x1 with its derivative x2 (command-filtered back-stepping, Farrell et al.,
+IEEE TAC 54(6), 2009). Using the raw nu_i instead passes the observers' sign chattering straight
+into the next loop: mu* = atan(t1*/t2*) amplifies t1* by 1/(alpha - alpha_0) ~ 27, and that
+made both schemes unstable on this aircraft.
+
+Before tracking starts the same laws hold the pre-contact station (a fixed y-z command).
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from ..affine import loop_matrices, virtual_input, zero_lift_alpha
+from ..flightpath import FS_ALPHA_K, FS_BETA_K, FS_CHI, FS_GAMMA, FS_MU, FS_VK
+from .hosmo import hosmo_step
+from .linalg3 import solve3
+from .smc import sgn, sig
+from .td import td_step
+
+N_LOOP = 11  # [Vk, y, z, chi, gamma, alpha, beta, mu, p, q, r]
+
+# controller parameter record
+CP_H = 0            # 11 loop gains (H4 only used by FLC)
+CP_GAMMA = 11       # 11 HOSMO gains
+CP_R = 22           # 11 TD speed factors, command layout [Vk*, y*, z*, nu1(2), X3*(3), nu3(3)]
+CP_TD_H = 33
+CP_TD_H0 = 34
+CP_A = 35           # 3 super-twisting integral gains
+CP_B = 38           # 3 super-twisting proportional gains
+CP_MODE = 41        # 0 = BHOSM, 1 = FLC
+CP_MU_MAX = 42      # bank command limit (rad)
+CP_ALPHA_MAX = 43   # angle-of-attack command limit (rad)
+CP_CROSS = 44       # 1 = back-stepping cross terms on (BHOSM), 0 = off
+CP_SIZE = 45
+MODE_BHOSM, MODE_FLC = 0, 1
+
+# controller state record
+CS_TD1 = 0          # 11 TD positions
+CS_TD2 = 11         # 11 TD derivatives
+CS_XHAT = 22        # 11 observer states
+CS_FHAT = 33        # 11 disturbance estimates
+CS_INT = 44         # 3 super-twisting integral states
+CS_READY = 47       # 1 when initialised
+CS_SIZE = 48
+
+# controller output record (logged)
+CO_CMD = 0          # 11 commands [Vk*, y*, z*, nu1(2), X3*(3), nu3(3)]
+CO_ERR = 11         # 11 errors in the loop layout
+CO_T = 22           # 2 measured virtual input t
+CO_TSTAR = 24       # 2 commanded t*
+CO_SIZE = 26
+
+# work layout
+W_X = 0             # 11 measured loop states
+W_CMD = 11          # 11 raw commands
+W_B1, W_B2 = 22, 24
+W_B3, W_B4 = 26, 35  # 9 each
+W_C = 44            # 9 inertia coefficients
+W_V3 = 53           # 3 vector scratch
+W_V3B = 56
+W_T = 59            # 2
+W_BU = 61           # 11 B u for the observer
+W_SIZE = 72
+
+
+@njit(cache=True)
+def measured_loop_states(fs, x, out):
+    """Loop states [Vk, y, z, chi, gamma, alpha_k, beta_k, mu, p, q, r] from measurements."""
+    out[0], out[1], out[2] = fs[FS_VK], x[1], x[2]
+    out[3], out[4] = fs[FS_CHI], fs[FS_GAMMA]
+    out[5], out[6], out[7] = fs[FS_ALPHA_K], fs[FS_BETA_K], fs[FS_MU]
+    out[8], out[9], out[10] = x[10], x[11], x[12]
+
+
+@njit(cache=True)
+def _t_jacobian_cross(fs, ac, B2, e2, out3):
+    """c3 = (B2 J)^T e2 / |B2 J|^2 with J = dt/d[alpha, beta, mu] (2 x 3, beta column zero)."""
+    a = fs[FS_ALPHA_K] - zero_lift_alpha(ac)
+    sm, cm = math.sin(fs[FS_MU]), math.cos(fs[FS_MU])
+    # M = B2 J = [[B2_0 sm, 0, B2_0 a cm], [B2_1 cm, 0, -B2_1 a sm]]
+    m00, m02 = B2[0] * sm, B2[0] * a * cm
+    m10, m12 = B2[1] * cm, -B2[1] * a * sm
+    # largest eigenvalue of M M^T (2 x 2) = squared spectral norm
+    p, q, r = m00 * m00 + m02 * m02, m00 * m10 + m02 * m12, m10 * m10 + m12 * m12
+    lam = 0.5 * (p + r) + math.sqrt(0.25 * (p - r) ** 2 + q * q)
+    out3[0] = (m00 * e2[0] + m10 * e2[1]) / lam
+    out3[1] = 0.0
+    out3[2] = (m02 * e2[0] + m12 * e2[1]) / lam
+
+
+@njit(cache=True)
+def controller_init(x, fs, fhat0, cs):
+    """Start the observers at the measured state with the model's disturbance estimate fhat0."""
+    X = cs[CS_TD1:CS_TD1 + N_LOOP]  # reuse as scratch
+    measured_loop_states(fs, x, cs[CS_XHAT:CS_XHAT + N_LOOP])
+    for i in range(N_LOOP):
+        cs[CS_FHAT + i] = fhat0[i]
+        cs[CS_TD2 + i] = 0.0
+        X[i] = 0.0
+    for i in range(3):
+        cs[CS_INT + i] = 0.0
+    cs[CS_READY] = 0.0  # TDs start on the first command
+
+
+@njit(cache=True)
+def controller_step(x, fs, target_yz, vk_ref, rho, ac, cp, cs, work, u_out, co):
+    """One controller step: measured plant state x, flight state fs, y-z target of the CG,
+    ground-speed reference -> commands u_out = [da, de, dr, dT] (before actuators); co logs."""
+    X = work[W_X:W_X + N_LOOP]
+    cmd = work[W_CMD:W_CMD + N_LOOP]
+    B1, B2 = work[W_B1:W_B1 + 2], work[W_B2:W_B2 + 2]
+    B3 = work[W_B3:W_B3 + 9].reshape((3, 3))
+    B4 = work[W_B4:W_B4 + 9].reshape((3, 3))
+    v3, v3b, tm = work[W_V3:W_V3 + 3], work[W_V3B:W_V3B + 3], work[W_T:W_T + 2]
+    measured_loop_states(fs, x, X)
+    bvk = loop_matrices(fs, rho, ac, work[W_C:W_C + 9], B1, B2, B3, B4)
+    virtual_input(fs, ac, tm)
+    fh = cs[CS_FHAT:CS_FHAT + N_LOOP]
+    td1 = cs[CS_TD1:CS_TD1 + N_LOOP]
+    td2 = cs[CS_TD2:CS_TD2 + N_LOOP]
+    rr = cp[CP_R:CP_R + N_LOOP]
+    H = cp[CP_H:CP_H + N_LOOP]
+    h, h0 = cp[CP_TD_H], cp[CP_TD_H0]
+    bhosm = cp[CP_MODE] == MODE_BHOSM
+    cross = cp[CP_CROSS] != 0.0
+    first = cs[CS_READY] == 0.0
+    # outer commands
+    cmd[0], cmd[1], cmd[2] = vk_ref, target_yz[0], target_yz[1]
+    if first:
+        for i in range(N_LOOP):
+            td1[i] = cmd[i] if i < 3 else 0.0
+    td_step(td1[0:3], td2[0:3], cmd[0:3], rr[0:3], h, h0)
+    # ground speed (26)
+    e_vk = X[0] - td1[0]
+    u_out[3] = (-fh[0] + td2[0] - H[0] * e_vk) / bvk
+    # position loop (14)
+    e1y, e1z = X[1] - td1[1], X[2] - td1[2]
+    cmd[3] = (-fh[1] + td2[1] - H[1] * e1y) / B1[0]
+    cmd[4] = (-fh[2] + td2[2] - H[2] * e1z) / B1[1]
+    if first:
+        td1[3], td1[4] = cmd[3], cmd[4]
+    td_step(td1[3:5], td2[3:5], cmd[3:5], rr[3:5], h, h0)
+    # flight-path loop (17)
+    e2c, e2g = X[3] - td1[3], X[4] - td1[4]
+    c2c, c2g = 0.0, 0.0
+    if cross:
+        c2c, c2g = e1y / B1[0], e1z / B1[1]  # B1^T e1 / |B1|^2 = B1^-1 e1 (B1 diagonal, |B1| = Vk)
+    t1 = (-fh[3] + td2[3] - H[3] * e2c - c2c) / B2[0]
+    t2 = (-fh[4] + td2[4] - H[4] * e2g - c2g) / B2[1]
+    a_bar = math.sqrt(t1 * t1 + t2 * t2)
+    if t2 < 0.0:
+        a_bar = -a_bar
+    mu_c = math.atan(t1 / t2) if t2 != 0.0 else math.copysign(0.5 * math.pi, t1)
+    mu_c = min(cp[CP_MU_MAX], max(-cp[CP_MU_MAX], mu_c))
+    alpha_c = zero_lift_alpha(ac) + a_bar
+    alpha_c = min(cp[CP_ALPHA_MAX], max(-cp[CP_ALPHA_MAX], alpha_c))
+    cmd[5], cmd[6], cmd[7] = alpha_c, 0.0, mu_c
+    if first:
+        td1[5], td1[6], td1[7] = cmd[5], cmd[6], cmd[7]
+    td_step(td1[5:8], td2[5:8], cmd[5:8], rr[5:8], h, h0)
+    # attitude loop (20)
+    e3 = work[W_BU:W_BU + 3]  # scratch, overwritten later
+    for i in range(3):
+        e3[i] = X[5 + i] - td1[5 + i]
+    if cross:
+        _t_jacobian_cross(fs, ac, B2, (e2c, e2g), v3)
+    else:
+        v3[0], v3[1], v3[2] = 0.0, 0.0, 0.0
+    for i in range(3):
+        v3b[i] = -fh[5 + i] + td2[5 + i] - H[5 + i] * e3[i] - v3[i]
+    solve3(B3, v3b, v3)
+    cmd[8], cmd[9], cmd[10] = v3[0], v3[1], v3[2]
+    if first:
+        td1[8], td1[9], td1[10] = cmd[8], cmd[9], cmd[10]
+    td_step(td1[8:11], td2[8:11], cmd[8:11], rr[8:11], h, h0)
+    # rate loop (23) / FLC (48)
+    if bhosm:
+        # c4 = B3^T e3 / |B3|_F^2 * 3 (Frobenius norm of a near-orthogonal 3x3 is ~ sqrt(3))
+        nb = 0.0
+        for i in range(9):
+            nb += work[W_B3 + i] ** 2
+        nb /= 3.0
+        for i in range(3):
+            c4 = 0.0
+            if cross:
+                c4 = (B3[0, i] * e3[0] + B3[1, i] * e3[1] + B3[2, i] * e3[2]) / nb
+            s = X[8 + i] - td1[8 + i]
+            w4 = cp[CP_B + i] * sig(s, 0.5) + cs[CS_INT + i]
+            cs[CS_INT + i] += h * cp[CP_A + i] * sgn(s)
+            v3b[i] = -fh[8 + i] + td2[8 + i] - w4 - c4
+    else:
+        for i in range(3):
+            v3b[i] = -fh[8 + i] + td2[8 + i] - H[8 + i] * (X[8 + i] - td1[8 + i])
+    solve3(B4, v3b, v3)
+    u_out[0], u_out[1], u_out[2] = v3[0], v3[1], v3[2]
+    cs[CS_READY] = 1.0
+    for i in range(N_LOOP):
+        co[CO_CMD + i] = cmd[i]
+        co[CO_ERR + i] = X[i] - td1[i]
+    co[CO_T], co[CO_T + 1] = tm[0], tm[1]
+    co[CO_TSTAR], co[CO_TSTAR + 1] = t1, t2
+
+
+@njit(cache=True)
+def observer_update(x, fs, u_applied, rho, ac, cp, cs, work):
+    """Advance every HOSMO by one controller step with the inputs actually applied:
+    B1 X2, B2 t, B3 X4, B4 Uact and BVk dT (eqs 16, 19, 22, 25, 28)."""
+    X = work[W_X:W_X + N_LOOP]
+    B1, B2 = work[W_B1:W_B1 + 2], work[W_B2:W_B2 + 2]
+    B3 = work[W_B3:W_B3 + 9].reshape((3, 3))
+    B4 = work[W_B4:W_B4 + 9].reshape((3, 3))
+    tm = work[W_T:W_T + 2]
+    bu = work[W_BU:W_BU + N_LOOP]
+    measured_loop_states(fs, x, X)
+    bvk = loop_matrices(fs, rho, ac, work[W_C:W_C + 9], B1, B2, B3, B4)
+    virtual_input(fs, ac, tm)
+    bu[0] = bvk * u_applied[3]
+    bu[1], bu[2] = B1[0] * X[3], B1[1] * X[4]
+    bu[3], bu[4] = B2[0] * tm[0], B2[1] * tm[1]
+    for i in range(3):
+        bu[5 + i] = B3[i, 0] * X[8] + B3[i, 1] * X[9] + B3[i, 2] * X[10]
+        bu[8 + i] = B4[i, 0] * u_applied[0] + B4[i, 1] * u_applied[1] + B4[i, 2] * u_applied[2]
+    hosmo_step(cs[CS_XHAT:CS_XHAT + N_LOOP], cs[CS_FHAT:CS_FHAT + N_LOOP], X, bu,
+               cp[CP_GAMMA:CP_GAMMA + N_LOOP], cp[CP_TD_H])

@@ -1,0 +1,85 @@
+"""The total flow field of a docking run: steady wind + frozen turbulence + tanker wake + bow wave.
+
+One record ``fp`` switches the components (FP_* indices); the gust table, wake and bow-wave
+records come from their modules. The hose nodes take the wind at their own positions; the
+receiver takes the effective uniform wind and wind rates of Dogan's sampling (``field``) for
+the wake, plus the turbulence at its CG. The 1-D frozen Dryden field has no span-wise
+variation, so its angular components (p, q, r gusts) are added as the receiver's wind rates
+instead of being sampled (no double counting).
+"""
+
+from __future__ import annotations
+
+from numba import njit
+
+from .bow_wave import bow_wave_velocity
+from .dryden import gust_at
+from .field import effective_wind, wake_samples_body
+from .wake import wake_velocity_xyz
+
+FP_GUST, FP_WAKE, FP_BOW, FP_WN, FP_WE, FP_WD, FP_SIZE = 0, 1, 2, 3, 4, 5, 6
+
+
+@njit(cache=True)
+def node_winds(pos, tanker_pos, recv_pos, C, nose_body, U, fp, gx0, gdx, gtable, wake_p, bow_p,
+               tmp6, tmp3, out):
+    """Wind (m/s, NED) at each hose node pos (n, 3) into out (n, 3).
+
+    C: receiver body -> NED; nose_body: nose tip in body axes; U: receiver airspeed for the bow
+    wave (the nose's induced velocity is rotated into NED).
+    """
+    nx = recv_pos[0] + C[0, 0] * nose_body[0] + C[0, 1] * nose_body[1] + C[0, 2] * nose_body[2]
+    ny = recv_pos[1] + C[1, 0] * nose_body[0] + C[1, 1] * nose_body[1] + C[1, 2] * nose_body[2]
+    nz = recv_pos[2] + C[2, 0] * nose_body[0] + C[2, 1] * nose_body[1] + C[2, 2] * nose_body[2]
+    for j in range(pos.shape[0]):
+        out[j, 0], out[j, 1], out[j, 2] = fp[FP_WN], fp[FP_WE], fp[FP_WD]
+        if fp[FP_GUST] != 0.0:
+            gust_at(gx0, gdx, gtable, pos[j, 0], tmp6)
+            out[j, 0] += tmp6[0]
+            out[j, 1] += tmp6[1]
+            out[j, 2] += tmp6[2]
+        if fp[FP_WAKE] != 0.0:
+            wake_velocity_xyz(pos[j, 0] - tanker_pos[0], pos[j, 1] - tanker_pos[1],
+                              pos[j, 2] - tanker_pos[2], wake_p, tmp3)
+            out[j, 0] += tmp3[0]
+            out[j, 1] += tmp3[1]
+            out[j, 2] += tmp3[2]
+        if fp[FP_BOW] != 0.0:
+            dx, dy, dz = pos[j, 0] - nx, pos[j, 1] - ny, pos[j, 2] - nz
+            # relative position in body axes: C^T d
+            tmp6[0] = C[0, 0] * dx + C[1, 0] * dy + C[2, 0] * dz
+            tmp6[1] = C[0, 1] * dx + C[1, 1] * dy + C[2, 1] * dz
+            tmp6[2] = C[0, 2] * dx + C[1, 2] * dy + C[2, 2] * dz
+            bow_wave_velocity(tmp6[0:3], U, bow_p, tmp3)
+            for i in range(3):
+                out[j, i] += C[i, 0] * tmp3[0] + C[i, 1] * tmp3[1] + C[i, 2] * tmp3[2]
+
+
+@njit(cache=True)
+def receiver_wind(recv_pos, C, tanker_pos, fp, gx0, gdx, gtable, wake_p, pts, wts, groups,
+                  samples, Cbn, tmp3, gust6, wake_ned, wind_ned, wind_rates):
+    """Effective wind over the receiver: wind_ned (m/s, NED) and wind_rates (rad/s, body).
+
+    Also returns the turbulence at the CG (gust6: u, v, w, p, q, r) and the wake's uniform part
+    (wake_ned) for logging. Cbn: (3, 3) scratch for NED -> body.
+    """
+    for i in range(3):
+        wind_ned[i] = fp[FP_WN + i]
+        wind_rates[i] = 0.0
+        wake_ned[i] = 0.0
+    for i in range(6):
+        gust6[i] = 0.0
+    if fp[FP_WAKE] != 0.0:
+        for i in range(3):
+            for k in range(3):
+                Cbn[i, k] = C[k, i]
+        wake_samples_body(pts, recv_pos, Cbn, tanker_pos, wake_p, samples, tmp3)
+        effective_wind(pts, wts, groups, samples, tmp3, wind_rates)
+        for i in range(3):
+            wake_ned[i] = C[i, 0] * tmp3[0] + C[i, 1] * tmp3[1] + C[i, 2] * tmp3[2]
+            wind_ned[i] += wake_ned[i]
+    if fp[FP_GUST] != 0.0:
+        gust_at(gx0, gdx, gtable, recv_pos[0], gust6)
+        for i in range(3):
+            wind_ned[i] += gust6[i]
+            wind_rates[i] += gust6[3 + i]
