@@ -102,6 +102,11 @@ class Gains(BaseModel):
     mu_max_deg: float = Field(60.0, gt=0, le=85, **_F)
     alpha_max_deg: float = Field(15.0, gt=0, le=30, **_F)
     cross_terms: bool = True  # BHOSM's back-stepping cross terms (ablation switch)
+    coordinated: bool = False  # command zero aerodynamic (not path) sideslip
+    filtered_errors: bool = True  # loop errors against the TD-filtered commands
+    feedforward: float = Field(1.0, ge=0, le=1, **_F)  # weight of the inner TD derivatives
+    derivatives: Literal["td", "model"] = "td"  # inner virtual-command derivatives
+    observer_substeps: StrictInt = Field(1, ge=1, le=100)
 
 
 class Controller(BaseModel):

@@ -33,11 +33,16 @@ from .control.cascade import (
     CP_A,
     CP_ALPHA_MAX,
     CP_B,
+    CP_COORD,
+    CP_DERIV,
+    CP_FF,
+    CP_FILTERED,
     CP_CROSS,
     CP_GAMMA,
     CP_H,
     CP_MODE,
     CP_MU_MAX,
+    CP_OBS_SUB,
     CP_R,
     CP_SIZE,
     CP_TD_H,
@@ -189,9 +194,9 @@ def run_loop(n_steps, dt, n_sub, t_track, V_t, tanker0, pod_off, x, u_act, hpos,
                 yz[1] = hpos[nn - 1, 2] - probe_off[1]
             else:
                 yz[0], yz[1] = station_yz[0], station_yz[1]
+            observer_update(xm, fs, u_act, rho, ac_ctrl, cp, cs, cwork)
             controller_step(xm, fs, yz, vk_ref, rho, ac_ctrl, cp, cs, cwork, u_cmd, co)
             actuator_step(u_cmd, u_act, act_lo, act_hi, act_tau, dt, sat_time)
-            observer_update(xm, fs, u_act, rho, ac_ctrl, cp, cs, cwork)
         # log
         row = log[k]
         row[L_T] = t
@@ -281,6 +286,11 @@ def controller_params(scn: Scenario, kind: str | None = None) -> np.ndarray:
     cp[CP_MODE] = {"bhosm": MODE_BHOSM, "flc": MODE_FLC}[kind]
     cp[CP_MU_MAX] = math.radians(g.mu_max_deg)
     cp[CP_ALPHA_MAX] = math.radians(g.alpha_max_deg)
+    cp[CP_COORD] = 1.0 if g.coordinated else 0.0
+    cp[CP_FILTERED] = 1.0 if g.filtered_errors else 0.0
+    cp[CP_FF] = g.feedforward
+    cp[CP_DERIV] = 1.0 if g.derivatives == "model" else 0.0
+    cp[CP_OBS_SUB] = g.observer_substeps
     cp[CP_CROSS] = 1.0 if (kind == "bhosm" and g.cross_terms) else 0.0
     return cp
 

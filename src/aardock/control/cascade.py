@@ -34,7 +34,7 @@ import math
 from numba import njit
 
 from ..affine import loop_matrices, virtual_input, zero_lift_alpha
-from ..flightpath import FS_ALPHA_K, FS_BETA_K, FS_CHI, FS_GAMMA, FS_MU, FS_VK
+from ..flightpath import FS_ALPHA_K, FS_BETA, FS_BETA_K, FS_CHI, FS_GAMMA, FS_MU, FS_VK
 from .hosmo import hosmo_step
 from .linalg3 import solve3
 from .smc import sgn, sig
@@ -54,7 +54,12 @@ CP_MODE = 41        # 0 = BHOSM, 1 = FLC
 CP_MU_MAX = 42      # bank command limit (rad)
 CP_ALPHA_MAX = 43   # angle-of-attack command limit (rad)
 CP_CROSS = 44       # 1 = back-stepping cross terms on (BHOSM), 0 = off
-CP_SIZE = 45
+CP_COORD = 45       # 1 = command zero aerodynamic sideslip, 0 = zero path sideslip beta_k
+CP_FILTERED = 46    # 1 = loop errors against the TD-filtered command x1, 0 = the raw command
+CP_FF = 47          # weight of the TD derivatives of the inner virtual commands (1 = paper)
+CP_DERIV = 48       # inner command derivatives: 0 = TD (paper), 1 = model-based
+CP_OBS_SUB = 49     # observer substeps per controller step (1 = plain forward Euler)
+CP_SIZE = 50
 MODE_BHOSM, MODE_FLC = 0, 1
 
 # controller state record
@@ -64,7 +69,12 @@ CS_XHAT = 22        # 11 observer states
 CS_FHAT = 33        # 11 disturbance estimates
 CS_INT = 44         # 3 super-twisting integral states
 CS_READY = 47       # 1 when initialised
-CS_SIZE = 48
+CS_FPREV = 48       # 11 previous disturbance estimates (for the two-step mean)
+CS_XPREV = 59       # 11 loop states at the previous step
+CS_BUPREV = 70      # 11 B u at the previous step
+CS_OBS = 81         # 1 once the observers have a previous step
+CS_ACC = 82         # 3 spare (reference accelerations)
+CS_SIZE = 85
 
 # controller output record (logged)
 CO_CMD = 0          # 11 commands [Vk*, y*, z*, nu1(2), X3*(3), nu3(3)]
@@ -83,7 +93,12 @@ W_V3 = 53           # 3 vector scratch
 W_V3B = 56
 W_T = 59            # 2
 W_BU = 61           # 11 B u for the observer
-W_SIZE = 72
+W_FH = 72           # 11 disturbance estimates used by the laws
+W_E3 = 83           # 3 attitude errors
+W_DX3C = 86         # 3 attitude command rates
+W_XI = 89           # 11 interpolated measurement (observer substeps)
+W_BUI = 100         # 11 interpolated B u
+W_SIZE = 111
 
 
 @njit(cache=True)
@@ -118,6 +133,7 @@ def controller_init(x, fs, fhat0, cs):
     measured_loop_states(fs, x, cs[CS_XHAT:CS_XHAT + N_LOOP])
     for i in range(N_LOOP):
         cs[CS_FHAT + i] = fhat0[i]
+        cs[CS_FPREV + i] = fhat0[i]
         cs[CS_TD2 + i] = 0.0
         X[i] = 0.0
     for i in range(3):
@@ -128,17 +144,33 @@ def controller_init(x, fs, fhat0, cs):
 @njit(cache=True)
 def controller_step(x, fs, target_yz, vk_ref, rho, ac, cp, cs, work, u_out, co):
     """One controller step: measured plant state x, flight state fs, y-z target of the CG,
-    ground-speed reference -> commands u_out = [da, de, dr, dT] (before actuators); co logs."""
+    ground-speed reference -> commands u_out = [da, de, dr, dT] (before actuators); co logs.
+
+    Derivatives of the exogenous commands (drogue y, z and Vk*) always come from Han's TD.
+    Derivatives of the inner virtual commands nu1, t*, nu3 come from their TDs (CP_DERIV = 0,
+    the paper) or from the model (CP_DERIV = 1): the command is a known function of the loop
+    errors, and each error's rate is estimated from its loop's own model, dX/dt ~ F^ + B u,
+    so that (dropping the second derivatives of the filtered drogue command and of F^, B)
+        dnu1/dt = B1^-1 (d2X1*/dt2 - H1 (dX1^/dt - dX1*/dt))
+        dt*/dt  = B2^-1 (d2nu1/dt2 - H2 (dX2^/dt - dnu1/dt) - dc2/dt)
+        dnu3/dt = B3^-1 (-H3 (dX3^/dt - dX3*/dt))
+    """
     X = work[W_X:W_X + N_LOOP]
     cmd = work[W_CMD:W_CMD + N_LOOP]
     B1, B2 = work[W_B1:W_B1 + 2], work[W_B2:W_B2 + 2]
     B3 = work[W_B3:W_B3 + 9].reshape((3, 3))
     B4 = work[W_B4:W_B4 + 9].reshape((3, 3))
     v3, v3b, tm = work[W_V3:W_V3 + 3], work[W_V3B:W_V3B + 3], work[W_T:W_T + 2]
+    e3 = work[W_E3:W_E3 + 3]
+    dX3c = work[W_DX3C:W_DX3C + 3]
     measured_loop_states(fs, x, X)
     bvk = loop_matrices(fs, rho, ac, work[W_C:W_C + 9], B1, B2, B3, B4)
     virtual_input(fs, ac, tm)
-    fh = cs[CS_FHAT:CS_FHAT + N_LOOP]
+    # two-step mean of the estimates: nulls the period-2 (Nyquist) chattering of the discrete
+    # sign in dFhat/dt, which mu* = atan(t1/t2) would otherwise amplify
+    fh = work[W_FH:W_FH + N_LOOP]
+    for i in range(N_LOOP):
+        fh[i] = 0.5 * (cs[CS_FHAT + i] + cs[CS_FPREV + i])
     td1 = cs[CS_TD1:CS_TD1 + N_LOOP]
     td2 = cs[CS_TD2:CS_TD2 + N_LOOP]
     rr = cp[CP_R:CP_R + N_LOOP]
@@ -146,30 +178,44 @@ def controller_step(x, fs, target_yz, vk_ref, rho, ac, cp, cs, work, u_out, co):
     h, h0 = cp[CP_TD_H], cp[CP_TD_H0]
     bhosm = cp[CP_MODE] == MODE_BHOSM
     cross = cp[CP_CROSS] != 0.0
+    model_d = cp[CP_DERIV] != 0.0
+    ff = cp[CP_FF]
     first = cs[CS_READY] == 0.0
-    # outer commands
+    ref = td1 if cp[CP_FILTERED] != 0.0 else cmd
+    # ---- exogenous commands (TD) -----------------------------------------------------------
     cmd[0], cmd[1], cmd[2] = vk_ref, target_yz[0], target_yz[1]
     if first:
-        for i in range(N_LOOP):
-            td1[i] = cmd[i] if i < 3 else 0.0
+        for i in range(3):
+            td1[i] = cmd[i]
+            td2[i] = 0.0
+            cs[CS_ACC + i] = 0.0
     td_step(td1[0:3], td2[0:3], cmd[0:3], rr[0:3], h, h0)
-    # ground speed (26)
+    # d2X1*/dt2 is neglected: the TD's own acceleration fhan is bang-bang (+-r1) whenever the
+    # drogue moves, and feeding it forward kicked mu* by ~10 deg
+    acc_y, acc_z = 0.0, 0.0
+    # ---- ground speed (26) ------------------------------------------------------------------
     e_vk = X[0] - td1[0]
     u_out[3] = (-fh[0] + td2[0] - H[0] * e_vk) / bvk
-    # position loop (14)
+    # ---- position loop (14) -----------------------------------------------------------------
     e1y, e1z = X[1] - td1[1], X[2] - td1[2]
     cmd[3] = (-fh[1] + td2[1] - H[1] * e1y) / B1[0]
     cmd[4] = (-fh[2] + td2[2] - H[2] * e1z) / B1[1]
+    dX1y, dX1z = fh[1] + B1[0] * X[3], fh[2] + B1[1] * X[4]  # model rate of X1
     if first:
         td1[3], td1[4] = cmd[3], cmd[4]
     td_step(td1[3:5], td2[3:5], cmd[3:5], rr[3:5], h, h0)
-    # flight-path loop (17)
-    e2c, e2g = X[3] - td1[3], X[4] - td1[4]
+    if model_d:
+        dnu1c = (acc_y - H[1] * (dX1y - td2[1])) / B1[0]
+        dnu1g = (acc_z - H[2] * (dX1z - td2[2])) / B1[1]
+    else:
+        dnu1c, dnu1g = ff * td2[3], ff * td2[4]
+    # ---- flight-path loop (17) --------------------------------------------------------------
+    e2c, e2g = X[3] - ref[3], X[4] - ref[4]
     c2c, c2g = 0.0, 0.0
     if cross:
         c2c, c2g = e1y / B1[0], e1z / B1[1]  # B1^T e1 / |B1|^2 = B1^-1 e1 (B1 diagonal, |B1| = Vk)
-    t1 = (-fh[3] + td2[3] - H[3] * e2c - c2c) / B2[0]
-    t2 = (-fh[4] + td2[4] - H[4] * e2g - c2g) / B2[1]
+    t1 = (-fh[3] + dnu1c - H[3] * e2c - c2c) / B2[0]
+    t2 = (-fh[4] + dnu1g - H[4] * e2g - c2g) / B2[1]
     a_bar = math.sqrt(t1 * t1 + t2 * t2)
     if t2 < 0.0:
         a_bar = -a_bar
@@ -177,28 +223,56 @@ def controller_step(x, fs, target_yz, vk_ref, rho, ac, cp, cs, work, u_out, co):
     mu_c = min(cp[CP_MU_MAX], max(-cp[CP_MU_MAX], mu_c))
     alpha_c = zero_lift_alpha(ac) + a_bar
     alpha_c = min(cp[CP_ALPHA_MAX], max(-cp[CP_ALPHA_MAX], alpha_c))
-    cmd[5], cmd[6], cmd[7] = alpha_c, 0.0, mu_c
+    # beta: zero path sideslip (paper) or zero aerodynamic sideslip: beta_k* = beta_k - beta
+    beta_c = 0.0
+    if cp[CP_COORD] != 0.0:
+        beta_c = fs[FS_BETA_K] - fs[FS_BETA]
+    cmd[5], cmd[6], cmd[7] = alpha_c, beta_c, mu_c
     if first:
         td1[5], td1[6], td1[7] = cmd[5], cmd[6], cmd[7]
     td_step(td1[5:8], td2[5:8], cmd[5:8], rr[5:8], h, h0)
-    # attitude loop (20)
-    e3 = work[W_BU:W_BU + 3]  # scratch, overwritten later
+    if model_d:
+        dX2c, dX2g = fh[3] + B2[0] * tm[0], fh[4] + B2[1] * tm[1]  # model rate of X2
+        # d2nu1/dt2 ~ -H1 (dX2^/dt - d2X1*/dt2 / B1); dc2/dt = (dX1^/dt - dX1*/dt) / B1
+        ddnu1c = -H[1] * (dX2c - acc_y / B1[0])
+        ddnu1g = -H[2] * (dX2g - acc_z / B1[1])
+        dt1 = (ddnu1c - H[3] * (dX2c - dnu1c)) / B2[0]
+        dt2 = (ddnu1g - H[4] * (dX2g - dnu1g)) / B2[1]
+        if cross:
+            dt1 -= (dX1y - td2[1]) / B1[0] / B2[0]
+            dt2 -= (dX1z - td2[2]) / B1[1] / B2[1]
+        a2 = t1 * t1 + t2 * t2
+        dX3c[0] = (t1 * dt1 + t2 * dt2) / a_bar if a_bar != 0.0 else 0.0
+        dX3c[1] = 0.0
+        dX3c[2] = (t2 * dt1 - t1 * dt2) / a2 if a2 > 0.0 else 0.0
+    else:
+        for i in range(3):
+            dX3c[i] = ff * td2[5 + i]
+    # ---- attitude loop (20) -----------------------------------------------------------------
     for i in range(3):
-        e3[i] = X[5 + i] - td1[5 + i]
+        e3[i] = X[5 + i] - ref[5 + i]
     if cross:
         _t_jacobian_cross(fs, ac, B2, (e2c, e2g), v3)
     else:
         v3[0], v3[1], v3[2] = 0.0, 0.0, 0.0
     for i in range(3):
-        v3b[i] = -fh[5 + i] + td2[5 + i] - H[5 + i] * e3[i] - v3[i]
+        v3b[i] = -fh[5 + i] + dX3c[i] - H[5 + i] * e3[i] - v3[i]
     solve3(B3, v3b, v3)
     cmd[8], cmd[9], cmd[10] = v3[0], v3[1], v3[2]
     if first:
         td1[8], td1[9], td1[10] = cmd[8], cmd[9], cmd[10]
     td_step(td1[8:11], td2[8:11], cmd[8:11], rr[8:11], h, h0)
-    # rate loop (23) / FLC (48)
+    if model_d:
+        for i in range(3):  # dX3^/dt = F3^ + B3 X4
+            v3b[i] = -H[5 + i] * (fh[5 + i] + B3[i, 0] * X[8] + B3[i, 1] * X[9]
+                                  + B3[i, 2] * X[10] - dX3c[i])
+        solve3(B3, v3b, v3)  # dnu3/dt
+    else:
+        for i in range(3):
+            v3[i] = ff * td2[8 + i]
+    # ---- rate loop (23) / FLC (48) ----------------------------------------------------------
     if bhosm:
-        # c4 = B3^T e3 / |B3|_F^2 * 3 (Frobenius norm of a near-orthogonal 3x3 is ~ sqrt(3))
+        # c4 = B3^T e3 / (|B3|_F^2 / 3): |B3|_F ~ sqrt(3) for the near-orthogonal B3
         nb = 0.0
         for i in range(9):
             nb += work[W_B3 + i] ** 2
@@ -207,27 +281,37 @@ def controller_step(x, fs, target_yz, vk_ref, rho, ac, cp, cs, work, u_out, co):
             c4 = 0.0
             if cross:
                 c4 = (B3[0, i] * e3[0] + B3[1, i] * e3[1] + B3[2, i] * e3[2]) / nb
-            s = X[8 + i] - td1[8 + i]
+            s = X[8 + i] - ref[8 + i]
             w4 = cp[CP_B + i] * sig(s, 0.5) + cs[CS_INT + i]
             cs[CS_INT + i] += h * cp[CP_A + i] * sgn(s)
-            v3b[i] = -fh[8 + i] + td2[8 + i] - w4 - c4
+            v3b[i] = -fh[8 + i] + v3[i] - w4 - c4
     else:
         for i in range(3):
-            v3b[i] = -fh[8 + i] + td2[8 + i] - H[8 + i] * (X[8 + i] - td1[8 + i])
+            v3b[i] = -fh[8 + i] + v3[i] - H[8 + i] * (X[8 + i] - ref[8 + i])
     solve3(B4, v3b, v3)
     u_out[0], u_out[1], u_out[2] = v3[0], v3[1], v3[2]
     cs[CS_READY] = 1.0
     for i in range(N_LOOP):
         co[CO_CMD + i] = cmd[i]
-        co[CO_ERR + i] = X[i] - td1[i]
+        co[CO_ERR + i] = X[i] - ref[i]
+    co[CO_ERR], co[CO_ERR + 1], co[CO_ERR + 2] = e_vk, e1y, e1z
     co[CO_T], co[CO_T + 1] = tm[0], tm[1]
     co[CO_TSTAR], co[CO_TSTAR + 1] = t1, t2
 
 
 @njit(cache=True)
 def observer_update(x, fs, u_applied, rho, ac, cp, cs, work):
-    """Advance every HOSMO by one controller step with the inputs actually applied:
-    B1 X2, B2 t, B3 X4, B4 Uact and BVk dT (eqs 16, 19, 22, 25, 28)."""
+    """Advance every HOSMO from the previous step to this one (eqs 16, 19, 22, 25, 28).
+
+    Call at step k, before ``controller_step``, with the inputs applied over [k-1, k]. The
+    observers' input terms B1 X2, B2 t, B3 X4, B4 Uact and BVk dT are integrated with the
+    trapezoid rule over the step (the states in them move within the step: at 20 ms a
+    rectangle rule on B2 t injects a term proportional to dt/dt into F2^ that fed a roll limit
+    cycle). The observer runs CP_OBS_SUB substeps per controller step on the measurement
+    interpolated linearly between the two samples: the discrete sign in dF^/dt chatters by
+    1.1 Gamma h per step, so substeps shrink that chatter by their number (at h = 20 ms the
+    chatter of F2^, amplified by 1/(alpha - alpha_0) into mu*, was the largest roll disturbance).
+    """
     X = work[W_X:W_X + N_LOOP]
     B1, B2 = work[W_B1:W_B1 + 2], work[W_B2:W_B2 + 2]
     B3 = work[W_B3:W_B3 + 9].reshape((3, 3))
@@ -243,5 +327,23 @@ def observer_update(x, fs, u_applied, rho, ac, cp, cs, work):
     for i in range(3):
         bu[5 + i] = B3[i, 0] * X[8] + B3[i, 1] * X[9] + B3[i, 2] * X[10]
         bu[8 + i] = B4[i, 0] * u_applied[0] + B4[i, 1] * u_applied[1] + B4[i, 2] * u_applied[2]
-    hosmo_step(cs[CS_XHAT:CS_XHAT + N_LOOP], cs[CS_FHAT:CS_FHAT + N_LOOP], X, bu,
-               cp[CP_GAMMA:CP_GAMMA + N_LOOP], cp[CP_TD_H])
+    xprev = cs[CS_XPREV:CS_XPREV + N_LOOP]
+    buprev = cs[CS_BUPREV:CS_BUPREV + N_LOOP]
+    if cs[CS_OBS] != 0.0:
+        xi = work[W_XI:W_XI + N_LOOP]
+        bui = work[W_BUI:W_BUI + N_LOOP]
+        nsub = int(cp[CP_OBS_SUB])
+        for i in range(N_LOOP):
+            cs[CS_FPREV + i] = cs[CS_FHAT + i]
+        for j in range(nsub):
+            f0 = j / nsub
+            f1 = (j + 0.5) / nsub
+            for i in range(N_LOOP):
+                xi[i] = xprev[i] + (X[i] - xprev[i]) * f0
+                bui[i] = buprev[i] + (bu[i] - buprev[i]) * f1
+            hosmo_step(cs[CS_XHAT:CS_XHAT + N_LOOP], cs[CS_FHAT:CS_FHAT + N_LOOP], xi, bui,
+                       cp[CP_GAMMA:CP_GAMMA + N_LOOP], cp[CP_TD_H] / nsub)
+    for i in range(N_LOOP):
+        xprev[i] = X[i]
+        buprev[i] = bu[i]
+    cs[CS_OBS] = 1.0
