@@ -526,3 +526,34 @@ def simulate(scn: Scenario, kind: str | None = None, setup: Setup | None = None)
         reason = (f"diverged at t = {t_div:.2f} s: {DIVERGENCE_REASONS[code]} "
                   f"(state {DIVERGENCE_STATE[code]})")
     return RunResult(setup, log, rows, bool(code), reason, t_div, sat, kind)
+
+
+def simulate_drogue(scn: Scenario, duration_s: float | None = None) -> dict:
+    """The hose-drogue alone in the scenario's flows, the receiver held at its pre-contact
+    station (for the bow wave). Returns time, drogue positions (NED) and the log."""
+    duration_s = scn.timing.duration_s if duration_s is None else float(duration_s)
+    if not duration_s > 0:
+        raise ValueError(f"duration_s = {duration_s} must be > 0")
+    setup = build(scn)
+    n = int(round(duration_s / scn.timing.dt_s))
+    if setup.gust[2].shape[0] > 2 and duration_s > scn.timing.duration_s:
+        sub = scn.with_updates(timing={"duration_s": duration_s})
+        setup = build(sub)
+    hpos, hvel = setup.hose_pos.copy(), setup.hose_vel.copy()
+    log, status = _run_open(setup, setup.x0, setup.fp, n, hpos, hvel, hold_receiver=True)
+    rows = int(status[0])
+    return {"t": log[:rows, L_T], "drogue": log[:rows, L_DROGUE:L_DROGUE + 3],
+            "wind_drogue": log[:rows, L_WDRO:L_WDRO + 3], "setup": setup,
+            "diverged": bool(status[1]), "reason": DIVERGENCE_REASONS[int(status[1])]}
+
+
+def drogue_statistics(t: np.ndarray, drogue: np.ndarray, t0: float = 30.0) -> dict:
+    """Ranges, standard deviations and means of the drogue centre over t >= t0 (NED, m)."""
+    m = t >= t0 - 1e-9
+    if np.count_nonzero(m) < 2:
+        raise ValueError(f"fewer than two samples after t0 = {t0} s")
+    y, z = drogue[m, 1], drogue[m, 2]
+    return {"y_range_m": float(np.ptp(y)), "z_range_m": float(np.ptp(z)),
+            "y_std_m": float(np.std(y)), "z_std_m": float(np.std(z)),
+            "mean_y_m": float(np.mean(y)), "mean_z_m": float(np.mean(z)),
+            "window_s": [float(t[m][0]), float(t[m][-1])]}
