@@ -180,27 +180,27 @@ def max_thrust(rho, ac):
 
 
 @njit(cache=True)
-def aero_coefficients(alpha, beta, V, pr, qr, rr, da, de, dr, ac, out):
-    """App. A coefficients [cL, cD, cC, cl, cm, cn] at air data (rad, m/s) and relative rates."""
+def aero_coefficients(alpha, beta, V, pr, qr, rr, da, de, dr, ac):
+    """App. A coefficients (cL, cD, cC, cl, cm, cn) at air data (rad, m/s) and relative rates."""
     Vs = max(V, 1e-3)
     ph = pr * ac[AC_B] / (2.0 * Vs)
     qh = qr * ac[AC_C] / (2.0 * Vs)
     rh = rr * ac[AC_B] / (2.0 * Vs)
-    out[0] = ac[CL0] + ac[CLA] * alpha + ac[CLA2] * alpha * alpha + ac[CLQ] * qh + ac[CLDE] * de
-    out[1] = ac[CD0] + ac[CDA] * alpha + ac[CDA2] * alpha * alpha
-    out[2] = ac[CC0] + ac[CCB] * beta + ac[CCP] * ph + ac[CCR] * rh + ac[CCDA] * da + ac[CCDR] * dr
-    out[3] = ac[Cl0] + ac[ClB] * beta + ac[ClP] * ph + ac[ClR] * rh + ac[ClDA] * da + ac[ClDR] * dr
-    out[4] = ac[CM0] + ac[CMA] * alpha + ac[CMQ] * qh + ac[CMDE] * de
-    out[5] = ac[CN0] + ac[CNB] * beta + ac[CNP] * ph + ac[CNR] * rh + ac[CNDA] * da + ac[CNDR] * dr
+    cL = ac[CL0] + ac[CLA] * alpha + ac[CLA2] * alpha * alpha + ac[CLQ] * qh + ac[CLDE] * de
+    cD = ac[CD0] + ac[CDA] * alpha + ac[CDA2] * alpha * alpha
+    cC = ac[CC0] + ac[CCB] * beta + ac[CCP] * ph + ac[CCR] * rh + ac[CCDA] * da + ac[CCDR] * dr
+    cl = ac[Cl0] + ac[ClB] * beta + ac[ClP] * ph + ac[ClR] * rh + ac[ClDA] * da + ac[ClDR] * dr
+    cm = ac[CM0] + ac[CMA] * alpha + ac[CMQ] * qh + ac[CMDE] * de
+    cn = ac[CN0] + ac[CNB] * beta + ac[CNP] * ph + ac[CNR] * rh + ac[CNDA] * da + ac[CNDR] * dr
+    return cL, cD, cC, cl, cm, cn
 
 
 @njit(cache=True)
-def wind_to_body(alpha, beta, xw, yw, zw, out):
+def wind_to_body(alpha, beta, xw, yw, zw):
     """Rotate a wind-axis vector into body axes: v_b = C_wb^T v_w (Stevens & Lewis eq 2.3-2)."""
     ca, sa, cb, sb = math.cos(alpha), math.sin(alpha), math.cos(beta), math.sin(beta)
-    out[0] = ca * cb * xw - ca * sb * yw - sa * zw
-    out[1] = sb * xw + cb * yw
-    out[2] = sa * cb * xw - sa * sb * yw + ca * zw
+    return (ca * cb * xw - ca * sb * yw - sa * zw, sb * xw + cb * yw,
+            sa * cb * xw - sa * sb * yw + ca * zw)
 
 
 @njit(cache=True)
@@ -213,19 +213,19 @@ def air_data(ua, va, wa):
 
 
 @njit(cache=True)
-def forces_moments(ua, va, wa, p, q, r, pw, qw, rw, u, rho, ac, coef, F, M):
-    """Body-axis aerodynamic + thrust force F (N) and moment M (N m) from body air velocity.
+def forces_moments(ua, va, wa, p, q, r, pw, qw, rw, u, rho, ac):
+    """Body-axis aerodynamic + thrust force (Fx, Fy, Fz) (N) and moment (l, m, n) (N m).
 
-    u = [da, de, dr, dT] (rad, rad, rad, fraction of Tmax). Lift, drag and side force act in wind
-    axes as [-D, C, -L]; moments [Q S b cl, Q S c cm, Q S b cn] in body axes (App. A).
+    Inputs: body air velocity, body rates and wind-induced rates; u = [da, de, dr, dT] (rad,
+    rad, rad, fraction of Tmax). Lift, drag and side force act in wind axes as [-D, C, -L];
+    moments [Q S b cl, Q S c cm, Q S b cn] in body axes (App. A).
     """
     V, alpha, beta = air_data(ua, va, wa)
-    aero_coefficients(alpha, beta, V, p - pw, q - qw, r - rw, u[0], u[1], u[2], ac, coef)
+    cL, cD, cC, cl, cm, cn = aero_coefficients(alpha, beta, V, p - pw, q - qw, r - rw, u[0], u[1],
+                                               u[2], ac)
     qs = 0.5 * rho * V * V * ac[AC_S]
-    wind_to_body(alpha, beta, -qs * coef[1], qs * coef[2], -qs * coef[0], F)
+    fx, fy, fz = wind_to_body(alpha, beta, -qs * cD, qs * cC, -qs * cL)
     T = max_thrust(rho, ac) * u[3]
-    F[0] += T * math.cos(ac[AC_SIGMA])
-    F[2] -= T * math.sin(ac[AC_SIGMA])
-    M[0] = qs * ac[AC_B] * coef[3]
-    M[1] = qs * ac[AC_C] * coef[4]
-    M[2] = qs * ac[AC_B] * coef[5]
+    fx += T * math.cos(ac[AC_SIGMA])
+    fz -= T * math.sin(ac[AC_SIGMA])
+    return fx, fy, fz, qs * ac[AC_B] * cl, qs * ac[AC_C] * cm, qs * ac[AC_B] * cn

@@ -107,6 +107,7 @@ class Gains(BaseModel):
     feedforward: float = Field(1.0, ge=0, le=1, **_F)  # weight of the inner TD derivatives
     derivatives: Literal["td", "model"] = "td"  # inner virtual-command derivatives
     observer_substeps: StrictInt = Field(1, ge=1, le=100)
+    probe_arm_tau_s: float = Field(2.0, ge=0, le=100, **_F)  # low-pass of R_IB p_bp in eq 12
 
 
 class Controller(BaseModel):

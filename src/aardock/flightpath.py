@@ -147,8 +147,9 @@ def body_forces(x, u, wind_ned, wind_rates, rho, ac, work, F, M):
     dcm_body_to_ned(x[IX_QUAT:IX_QUAT + 4], C)
     va = work[9:12]
     body_air_velocity(x, wind_ned, C, va)
-    forces_moments(va[0], va[1], va[2], x[10], x[11], x[12], wind_rates[0], wind_rates[1],
-                   wind_rates[2], u, rho, ac, work[12:18], F, M)
+    F[0], F[1], F[2], M[0], M[1], M[2] = forces_moments(
+        va[0], va[1], va[2], x[10], x[11], x[12], wind_rates[0], wind_rates[1], wind_rates[2], u,
+        rho, ac)
 
 
 @njit(cache=True)

@@ -18,7 +18,6 @@ import numpy as np
 from numba import njit
 
 from .aircraft import AC_IX, AC_IXZ, AC_IY, AC_IZ, AC_M, forces_moments
-from .frames import dcm_body_to_ned
 
 NX = 13
 IX_POS, IX_VEL, IX_QUAT, IX_RATE = 0, 3, 6, 10
@@ -32,16 +31,38 @@ def body_air_velocity(x, wind_ned, C, out):
 
 
 @njit(cache=True)
-def rigid_body_rhs(x, F, M, m, ac, g, C, xdot):
-    """Derivatives of the rigid-body state under body force F, body moment M and gravity g."""
-    u, v, w = x[3], x[4], x[5]
+def plant_rhs(x, u, wind_ned, wind_rates, rho, g, ac, work, xdot):
+    """Full plant derivative xdot = f(x, u, W, wind rates) (see module docstring).
+
+    Written with scalars (no temporary arrays): the DCM of the quaternion, the body air
+    velocity, the App. A forces and Euler's equations J dw/dt = M - w x J w. work is unused
+    (kept for a uniform signature).
+    """
+    u_, v_, w_ = x[3], x[4], x[5]
     q0, q1, q2, q3 = x[6], x[7], x[8], x[9]
     p, q, r = x[10], x[11], x[12]
-    for i in range(3):
-        xdot[i] = C[i, 0] * u + C[i, 1] * v + C[i, 2] * w
-    xdot[3] = F[0] / m + C[2, 0] * g - (q * w - r * v)
-    xdot[4] = F[1] / m + C[2, 1] * g - (r * u - p * w)
-    xdot[5] = F[2] / m + C[2, 2] * g - (p * v - q * u)
+    c00 = q0 * q0 + q1 * q1 - q2 * q2 - q3 * q3
+    c01 = 2.0 * (q1 * q2 - q0 * q3)
+    c02 = 2.0 * (q1 * q3 + q0 * q2)
+    c10 = 2.0 * (q1 * q2 + q0 * q3)
+    c11 = q0 * q0 - q1 * q1 + q2 * q2 - q3 * q3
+    c12 = 2.0 * (q2 * q3 - q0 * q1)
+    c20 = 2.0 * (q1 * q3 - q0 * q2)
+    c21 = 2.0 * (q2 * q3 + q0 * q1)
+    c22 = q0 * q0 - q1 * q1 - q2 * q2 + q3 * q3
+    W0, W1, W2 = wind_ned[0], wind_ned[1], wind_ned[2]
+    ua = u_ - (c00 * W0 + c10 * W1 + c20 * W2)
+    va = v_ - (c01 * W0 + c11 * W1 + c21 * W2)
+    wa = w_ - (c02 * W0 + c12 * W1 + c22 * W2)
+    fx, fy, fz, ml, mm, mn = forces_moments(ua, va, wa, p, q, r, wind_rates[0], wind_rates[1],
+                                            wind_rates[2], u, rho, ac)
+    m = ac[AC_M]
+    xdot[0] = c00 * u_ + c01 * v_ + c02 * w_
+    xdot[1] = c10 * u_ + c11 * v_ + c12 * w_
+    xdot[2] = c20 * u_ + c21 * v_ + c22 * w_
+    xdot[3] = fx / m + c20 * g - (q * w_ - r * v_)
+    xdot[4] = fy / m + c21 * g - (r * u_ - p * w_)
+    xdot[5] = fz / m + c22 * g - (p * v_ - q * u_)
     xdot[6] = 0.5 * (-q1 * p - q2 * q - q3 * r)
     xdot[7] = 0.5 * (q0 * p + q2 * r - q3 * q)
     xdot[8] = 0.5 * (q0 * q - q1 * r + q3 * p)
@@ -51,31 +72,13 @@ def rigid_body_rhs(x, F, M, m, ac, g, C, xdot):
     hx = ix * p - ixz * r
     hy = iy * q
     hz = iz * r - ixz * p
-    bx = M[0] - (q * hz - r * hy)
-    by = M[1] - (r * hx - p * hz)
-    bz = M[2] - (p * hy - q * hx)
+    bx = ml - (q * hz - r * hy)
+    by = mm - (r * hx - p * hz)
+    bz = mn - (p * hy - q * hx)
     det = ix * iz - ixz * ixz
     xdot[10] = (iz * bx + ixz * bz) / det
     xdot[11] = by / iy
     xdot[12] = (ixz * bx + ix * bz) / det
-
-
-@njit(cache=True)
-def plant_rhs(x, u, wind_ned, wind_rates, rho, g, ac, work, xdot):
-    """Full plant derivative xdot = f(x, u, W, wind rates) (see module docstring).
-
-    work: float64 scratch of at least 24 entries.
-    """
-    C = work[:9].reshape((3, 3))
-    dcm_body_to_ned(x[IX_QUAT:IX_QUAT + 4], C)
-    va = work[9:12]
-    body_air_velocity(x, wind_ned, C, va)
-    F = work[12:15]
-    M = work[15:18]
-    coef = work[18:24]
-    forces_moments(va[0], va[1], va[2], x[10], x[11], x[12], wind_rates[0], wind_rates[1],
-                   wind_rates[2], u, rho, ac, coef, F, M)
-    rigid_body_rhs(x, F, M, ac[AC_M], ac, g, C, xdot)
 
 
 @njit(cache=True)

@@ -9,10 +9,11 @@ the time, the state and the reason, and keeps the log up to that step.
 
 Before ``track_start_s`` the receiver holds its pre-contact station: its CG command is the point
 that puts the probe on the drogue's *settled* (mean, turbulence-free) y-z position, a standoff
-behind it. From then on the command is eq 12 with the measured (moving) drogue, with R_I/B
-taken at the station (trim) attitude: with the instantaneous attitude, every roll and yaw moves
-the CG command through the 7.5 m probe arm, and that fast feedback (through the command TDs)
-destabilised both schemes. The probe error itself is always measured with the true attitude.
+behind it. From then on the command is eq 12 with the measured (moving) drogue, with the rotated
+probe arm R_I/B p_bp low-passed (time constant ``probe_arm_tau_s``): with the instantaneous
+attitude every roll and yaw moves the CG command through the 7.5 m probe arm, and that fast
+feedback destabilised both schemes; the slow estimate still removes the steady offset of a
+changed trim attitude. The probe error itself is always measured with the true attitude.
 """
 
 from __future__ import annotations
@@ -133,7 +134,7 @@ def _check(x, fs, hose_pos, e_y, e_z, V_t):
 def run_loop(n_steps, dt, n_sub, t_track, V_t, tanker0, pod_off, x, u_act, hpos, hvel, hp, hwork,
              ac_true, ac_ctrl, g, rho_model, fp, gx0, gdx, gtable, wake_p, bow_p, pts, wts,
              groups, samples, cp, cs, cwork, act_lo, act_hi, act_tau, sat_time, station_yz,
-             vk_ref, probe_off, noise, control_on, log, status):
+             vk_ref, probe_off, probe_tau, noise, control_on, log, status):
     """Advance the whole docking system n_steps steps of dt, logging n_steps + 1 rows.
 
     control_on = False holds the receiver in formation (it moves north at the tanker's speed
@@ -187,9 +188,16 @@ def run_loop(n_steps, dt, n_sub, t_track, V_t, tanker0, pod_off, x, u_act, hpos,
             xm[i] += noise[k, i]
             xm[10 + i] += noise[k, 3 + i]
         rho = density(xm[2], rho_model)
+        if control_on and probe_tau > 0.0:
+            # slow estimate of the rotated probe arm (measured attitude, time constant probe_tau)
+            kf = dt / (probe_tau + dt)
+            for i in range(2):
+                arm = (C[1 + i, 0] * ac_ctrl[AC_PROBE] + C[1 + i, 1] * ac_ctrl[AC_PROBE + 1]
+                       + C[1 + i, 2] * ac_ctrl[AC_PROBE + 2])
+                probe_off[i] += kf * (arm - probe_off[i])
         if control_on:
             if t >= t_track - 1e-9:
-                # eq 12: CG command = drogue - R_IB p_bp, with R_IB at the station attitude
+                # eq 12: CG command = drogue - R_IB p_bp, with R_IB p_bp low-passed
                 yz[0] = hpos[nn - 1, 1] - probe_off[0]
                 yz[1] = hpos[nn - 1, 2] - probe_off[1]
             else:
@@ -465,7 +473,7 @@ def _run_open(setup, x0, fp, n, hpos, hvel, hold_receiver):
              setup.ac_true, setup.ac_ctrl, G0, setup.rho_model, fp_recv, gx0, gdx, gtable,
              setup.wake_p, setup.bow_p, pts, wts, groups, samples, setup.cp, cs,
              np.zeros(W_SIZE), lo, hi, tau, np.zeros(4), setup.station_yz, scn.tanker.speed_mps,
-             setup.probe_off, np.zeros((n + 1, 6)), not hold_receiver, log, status)
+             setup.probe_off.copy(), 0.0, np.zeros((n + 1, 6)), not hold_receiver, log, status)
     return log, status
 
 
@@ -518,7 +526,8 @@ def simulate(scn: Scenario, kind: str | None = None, setup: Setup | None = None)
              hose_workspace(hpos.shape[0] - 1), setup.ac_true, setup.ac_ctrl, G0, setup.rho_model,
              setup.fp, gx0, gdx, gtable, setup.wake_p, setup.bow_p, pts, wts, groups, samples,
              setup.cp, cs, np.zeros(W_SIZE), lo, hi, tau, sat, setup.station_yz,
-             scn.tanker.speed_mps, setup.probe_off, setup.noise, True, log, status)
+             scn.tanker.speed_mps, setup.probe_off.copy(), scn.controller.gains.probe_arm_tau_s,
+             setup.noise, True, log, status)
     rows, code = int(status[0]), int(status[1])
     reason, t_div = "", None
     if code:

@@ -1,0 +1,52 @@
+"""Whole docking loop: a 100 s case2-moderate BHOSM run (20-link hose, Dryden, wake, bow
+wave, controller and observers) after compilation, beside JSBSim's bare F-16 flying 100 s at
+120 Hz. Ratio < 1 means our whole docking loop is faster than JSBSim's aircraft alone.
+
+    PYTHONPATH=src python benchmarks/bench_docking.py [--cold]
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import tempfile
+import time
+
+if "--cold" in sys.argv:
+    os.environ["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="aardock-bench-")
+
+sys.path.insert(0, os.path.dirname(__file__))
+from _jsbsim_ref import jsbsim_f16_seconds  # noqa: E402
+
+
+def main():
+    t0 = time.perf_counter()
+    from aardock.config import load_scenario
+    from aardock.sim import build, simulate
+
+    scn = load_scenario("case2-moderate")
+    setup = build(scn, "bhosm")
+    simulate(scn, "bhosm", setup=setup)
+    cold = time.perf_counter() - t0
+    print(f"first run incl. import, build and compile / cache load: {cold:.2f} s")
+    t0 = time.perf_counter()
+    setup = build(scn, "bhosm")
+    build_s = time.perf_counter() - t0
+    best = float("inf")
+    for _ in range(5):
+        t0 = time.perf_counter()
+        res = simulate(scn, "bhosm", setup=setup)
+        best = min(best, time.perf_counter() - t0)
+    print(f"build (trim, hose settling, gust field): {build_s * 1e3:.0f} ms")
+    print(f"docking loop, 100 s (5000 steps, {res.rows} logged): {best * 1e3:.1f} ms")
+    js = jsbsim_f16_seconds()
+    if js is None:
+        print("jsbsim not installed (pip install '.[bench]'): no ratio")
+        return
+    print(f"JSBSim F-16 alone, 100 s at 120 Hz: {js * 1e3:.1f} ms")
+    print(f"ratio aardock docking loop / JSBSim bare aircraft: {best / js:.2f} (goal < 1)")
+    print(f"ratio incl. build: {(best + build_s) / js:.2f}")
+
+
+if __name__ == "__main__":
+    main()
