@@ -24,7 +24,9 @@ class Timing(BaseModel):
     duration_s: float = Field(100.0, gt=0, le=3600, **_F)
     track_start_s: float = Field(30.0, ge=0, **_F)
     metrics_start_s: float = Field(30.0, ge=0, **_F)
-    hose_substeps: StrictInt = Field(4, ge=1, le=100)
+    # 2 RK4 substeps of 10 ms: the hose is stable to ~40 ms at N = 20 and its drogue error vs a
+    # 0.25 ms reference is 3.5e-4 m at 10 ms (hose benchmark); the cost is linear in substeps
+    hose_substeps: StrictInt = Field(2, ge=1, le=100)
 
     @model_validator(mode="after")
     def _steps(self):
