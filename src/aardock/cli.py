@@ -159,6 +159,26 @@ def cmd_scenario(args) -> int:
     return 0
 
 
+def cmd_campaign(args) -> int:
+    from .campaign import run_campaign
+
+    kinds = tuple(k.strip() for k in args.controllers.split(",") if k.strip())
+    out = run_campaign(args.scenario, args.runs, kinds, args.workers, args.scheduler,
+                       args.dispersions, args.out, args.seed, progress=not args.quiet)
+
+    def human(o):
+        print(f"campaign {o['scenario']}: {o['runs_per_controller']} runs per controller "
+              f"({o['new_runs']} new, {o['elapsed_s']:.1f} s)")
+        for k, s in o["controllers"].items():
+            lo, hi = s["wilson95"]
+            print(f"  {k}: success {s['successes']}/{s['runs']} = {s['success_rate']:.3f} "
+                  f"[{lo:.3f}, {hi:.3f}] (Wilson 95 %), R_max median {s['R_max_median_m']:.3f} m, "
+                  f"p95 {s['R_max_p95_m']:.3f} m, diverged {s['diverged']}")
+
+    _print(out, args.json, human)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="aardock", description=__doc__)
     sub = p.add_subparsers(dest="command", required=True)
@@ -199,6 +219,21 @@ def build_parser() -> argparse.ArgumentParser:
     c.add_argument("--out", default="out")
     c.add_argument("--json", action="store_true")
     c.set_defaults(func=cmd_compare)
+
+    m = sub.add_parser("campaign", help="Monte-Carlo docking campaign on Dask",
+                       description="Example: aardock campaign case2-moderate --runs 1000 "
+                       "--workers 2 --out camp/ --json")
+    m.add_argument("scenario")
+    m.add_argument("--runs", type=int, required=True, help="runs per controller")
+    m.add_argument("--controllers", default="bhosm,flc")
+    m.add_argument("--workers", type=int, default=2)
+    m.add_argument("--scheduler", default=None, help="tcp://HOST:PORT of an existing scheduler")
+    m.add_argument("--dispersions", default=None, help="TOML file of dispersions")
+    m.add_argument("--seed", type=int, default=0, help="campaign seed")
+    m.add_argument("--out", required=True)
+    m.add_argument("--quiet", action="store_true", help="no progress line")
+    m.add_argument("--json", action="store_true")
+    m.set_defaults(func=cmd_campaign)
 
     s = sub.add_parser("scenario", help="list, show or check scenarios",
                        description="Example: aardock scenario show case1-light")
