@@ -182,7 +182,8 @@ def summarize(df: pd.DataFrame, R0: float = R0_DEFAULT) -> dict:
         lo, hi = wilson_interval(s, n)
         r = g["R_max_m"].replace([np.inf], np.nan)
         out[kind] = {"runs": n, "successes": s, "success_rate": s / n if n else math.nan,
-                     "wilson95": [lo, hi], "R_max_median_m": float(np.nanmedian(r)) if n else math.nan,
+                     "wilson95": [lo, hi],
+                     "R_max_median_m": float(np.nanmedian(r)) if r.notna().any() else math.nan,
                      "R_max_p95_m": float(np.nanpercentile(r, 95)) if r.notna().any() else math.nan,
                      "diverged": int(g["diverged"].astype(bool).sum())}
     return out

@@ -1,0 +1,95 @@
+"""Campaigns: worker-count independence, resume, divergence rows, Wilson interval, bad input."""
+
+import math
+
+import pandas as pd
+import pytest
+
+from aardock.campaign import load_dispersions, read_table, run_campaign, wilson_interval
+from aardock.config import load_scenario
+
+
+@pytest.fixture(scope="module")
+def short():
+    return load_scenario("case1-light").with_updates(
+        timing={"duration_s": 6.0, "track_start_s": 3.0, "metrics_start_s": 3.0})
+
+
+def _table(out):
+    df = read_table(out)
+    return df.drop(columns=[]).reset_index(drop=True)
+
+
+def test_one_and_two_workers_give_identical_tables(short, tmp_path):
+    a = run_campaign(short, 3, ("bhosm", "flc"), workers=1, out_dir=tmp_path / "a", seed=5,
+                     batch=2, progress=False)
+    b = run_campaign(short, 3, ("bhosm", "flc"), workers=2, out_dir=tmp_path / "b", seed=5,
+                     batch=1, progress=False)
+    ta, tb = _table(tmp_path / "a"), _table(tmp_path / "b")
+    assert len(ta) == 6
+    pd.testing.assert_frame_equal(ta, tb)
+    assert a["controllers"] == b["controllers"]
+    assert ta["turbulence_seed"].nunique() == 3  # run k draws its own stream
+
+
+def test_interrupted_campaign_resumes_to_the_same_table(short, tmp_path):
+    straight = tmp_path / "straight"
+    run_campaign(short, 4, ("flc",), workers=1, out_dir=straight, seed=9, batch=1,
+                 progress=False)
+    resumed = tmp_path / "resumed"
+    first = run_campaign(short, 4, ("flc",), workers=1, out_dir=resumed, seed=9, batch=1,
+                         progress=False, max_runs_this_call=2)
+    assert first["new_runs"] == 2 and len(read_table(resumed)) == 2
+    second = run_campaign(short, 4, ("flc",), workers=1, out_dir=resumed, seed=9, batch=1,
+                          progress=False)
+    assert second["new_runs"] == 2  # no run done twice
+    pd.testing.assert_frame_equal(_table(straight), _table(resumed))
+
+
+def test_a_diverging_run_is_a_row_with_its_reason(short, tmp_path):
+    g = short.controller.gains.model_dump()
+    g["H1"] = 50.0  # far beyond the inner loops: diverges
+    bad = short.with_updates(controller={"gains": g},
+                             timing={"duration_s": 10.0, "track_start_s": 5.0,
+                                     "metrics_start_s": 5.0})
+    out = run_campaign(bad, 1, ("flc",), workers=1, out_dir=tmp_path, seed=1, progress=False)
+    df = read_table(tmp_path)
+    assert bool(df.loc[0, "diverged"]) and "diverged at t =" in df.loc[0, "reason"]
+    assert out["controllers"]["flc"]["successes"] == 0
+
+
+def test_wilson_interval_against_hand_computation():
+    # 8 successes of 10, z = 1.96: centre (0.8 + 1.9208/10) / 1.38416, half-width below
+    z = 1.959963984540054
+    p, n = 0.8, 10
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    lo, hi = wilson_interval(8, 10)
+    assert lo == pytest.approx(centre - half, abs=1e-12)
+    assert hi == pytest.approx(centre + half, abs=1e-12)
+    assert (round(lo, 4), round(hi, 4)) == (0.4902, 0.9433)  # published value for 8/10
+    assert wilson_interval(0, 10)[0] == 0.0
+    assert wilson_interval(10, 10)[1] == pytest.approx(1.0, abs=1e-12)
+
+
+@pytest.mark.parametrize("runs", [0, -3])
+def test_fewer_than_one_run_is_rejected(short, tmp_path, runs):
+    with pytest.raises(ValueError, match="runs"):
+        run_campaign(short, runs, out_dir=tmp_path, progress=False)
+
+
+def test_unknown_dispersion_key_is_rejected(tmp_path):
+    p = tmp_path / "d.toml"
+    p.write_text("[dispersions]\nwingspan_pct = 5\n")
+    with pytest.raises(ValueError, match="wingspan_pct.*unknown dispersion key"):
+        load_dispersions(p)
+
+
+def test_scheduler_that_does_not_answer_is_a_clear_error_not_a_hang(short, tmp_path):
+    import time
+
+    t0 = time.perf_counter()
+    with pytest.raises(ValueError, match="no Dask scheduler answered"):
+        run_campaign(short, 1, ("flc",), scheduler="tcp://127.0.0.1:9", out_dir=tmp_path,
+                     progress=False, scheduler_timeout_s=2.0)
+    assert time.perf_counter() - t0 < 60
