@@ -65,7 +65,7 @@ def series(s, Ts, n=N, stream=0):
 # ---- intensities ---------------------------------------------------------------------------
 @pytest.mark.parametrize("level, sigma", [("light", 0.94), ("moderate", 2.10), ("severe", 6.23)])
 def test_poe_table_sigma_at_7000m(level, sigma):
-    """MIL-F-8785C Fig. 7 at 7000 m (flows-and-hose.md table), to the 2 decimals given."""
+    """MIL-F-8785C Fig. 7 at 7000 m (docs/notes/flows-and-hose.md table), to the 2 decimals given."""
     su, sv, sw, lu, lv, lw = d.dryden_intensity(H, spec(level=level))
     assert su == sv == sw
     assert su == pytest.approx(sigma, abs=0.005)

@@ -20,7 +20,7 @@ from aardock.flows.field import (
 )
 from aardock.flows.wake import load_wake_spec, wake_params, wake_velocity
 
-# Learjet-24-like geometry for the tests only (span 10.363 m from receiver-data.md; the other
+# Learjet-24-like geometry for the tests only (span 10.363 m from docs/notes/receiver-data.md; the other
 # lengths are round illustrative numbers, not data).
 PTS, WTS, GRP = receiver_sample_points(
     10.363, 6.0, 2.5, 9, tail_span_m=4.5, fuselage_length_m=13.0, n_tail=5, n_fuselage=7,

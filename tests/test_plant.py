@@ -180,7 +180,7 @@ def test_trim_values_near_independent_estimate():
     from aardock.trim import trim_level
 
     tr = trim_level("learjet24", 7010.0, 200.0)
-    # receiver-data.md's hand estimate: CL ~ 0.23, alpha ~ 1 deg, elevator ~ +2 deg. Independent
+    # docs/notes/receiver-data.md's hand estimate: CL ~ 0.23, alpha ~ 1 deg, elevator ~ +2 deg. Independent
     # linear solve of lift = weight and cm = 0 (thrust's small lift component neglected):
     #   cL0 + cLa a + cLde de = CL,   cm0 + cma a + cmde de = 0
     cl = 5896.8 * G / (0.5 * tr.rho_kgm3 * 200.0**2 * 21.368)

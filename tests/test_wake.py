@@ -44,7 +44,7 @@ def _bh_2d(gamma, r, rc):
 
 
 def test_circulation_matches_receiver_data_table():
-    # receiver-data.md: 213, 319, 388 m^2/s for 80, 120, 146 t at 200 m/s, rho 0.589 (3 s.f.)
+    # docs/notes/receiver-data.md: 213, 319, 388 m^2/s for 80, 120, 146 t at 200 m/s, rho 0.589 (3 s.f.)
     for m, ref in [(80e3, 213.0), (120e3, 319.0), (146e3, 388.0)]:
         assert wake_circulation(m, 39.88, V, RHO, G) == pytest.approx(ref, abs=1.0)
 
@@ -89,7 +89,7 @@ def test_signs_downwash_inboard_upwash_outboard():
 
 
 def test_drogue_station_sees_outward_wind_of_a_few_m_per_s():
-    # receiver-data.md: drogue at y ~ -17.8 m, ~10.4 m below; measured here 20-25 m aft.
+    # docs/notes/receiver-data.md: drogue at y ~ -17.8 m, ~10.4 m below; measured here 20-25 m aft.
     for core in ["constant", "growing"]:
         p = _params(core)
         for x in (-20.0, -22.5, -25.0):

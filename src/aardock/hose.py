@@ -1,6 +1,6 @@
 """Hose-drogue: N point masses on massless inextensible links, tanker pod to drogue.
 
-Model (flows-and-hose.md, "Hose-drogue"; Wang et al. 2014 lineage): node 0 is the pod
+Model (docs/notes/flows-and-hose.md, "Hose-drogue"; Wang et al. 2014 lineage): node 0 is the pod
 (prescribed motion), nodes 1..N carry the hose mass (mu l each; the drogue node N carries
 m_drogue + mu l / 2). Link j joins nodes j-1 and j; its tension T_j follows from the second
 derivative of |x_j - x_{j-1}|^2 = l^2, a symmetric positive definite tridiagonal system solved
@@ -121,7 +121,7 @@ def link_air_force(tx, ty, tz, vx, vy, vz, rho, radius, link, cd, cf):
 
     Normal drag Dn = -rho r l Cd |vn| vn (vn = v - (v.t) t), tangential friction
     Dt = -rho pi r l Cf |v.t| (v.t) t: both oppose the link's motion through the air
-    (flows-and-hose.md, "Hose-drogue"). Returns (fx, fy, fz).
+    (docs/notes/flows-and-hose.md, "Hose-drogue"). Returns (fx, fy, fz).
     """
     vt = vx * tx + vy * ty + vz * tz
     nx = vx - vt * tx

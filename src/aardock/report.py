@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-# The paper's numbers (docs: paper-guide "Results to reproduce").
+# The paper's numbers (docs/notes/paper-guide.md "Results to reproduce").
 PAPER = {
     "case1-light": {
         "drogue_y_range_m": 0.4, "drogue_z_range_m": 0.4,

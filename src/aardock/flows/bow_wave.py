@@ -5,7 +5,7 @@ the dividing streamline is a half-body of far-field radius a (the fuselage radiu
 stagnation point (the nose tip) lies a/2 ahead of the source. Body axes: x forward, y right,
 z down; positions relative to the nose tip. Source: standard axisymmetric potential flow
 (Stokes stream function of a uniform stream plus a point source, e.g. Batchelor, *An
-Introduction to Fluid Dynamics*, 1967); docs/flows-and-hose.md "Bow wave".
+Introduction to Fluid Dynamics*, 1967); docs/notes/flows-and-hose.md "Bow wave".
 """
 
 from __future__ import annotations
@@ -100,7 +100,7 @@ def bow_wave_drogue_force(p_rel, U, rho, drogue_radius, drogue_cd, params, out3)
     """Change of drogue drag (N, body axes) due to the bow wave at ``p_rel`` from the nose.
 
     dF = -1/2 rho pi R^2 CD (|vr| vr - |vr0| vr0), vr = vr0 - v_ind, vr0 = (U, 0, 0) the
-    drogue's air-relative velocity without the bow wave (flows-and-hose.md drogue drag).
+    drogue's air-relative velocity without the bow wave (docs/notes/flows-and-hose.md drogue drag).
     In a hose model prefer adding v_ind to the drogue's wind; this is the force alone.
     """
     bow_wave_velocity(p_rel, U, params, out3)

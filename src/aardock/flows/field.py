@@ -4,7 +4,7 @@ The caller samples the wind (turbulence + wake + ...) at points along the receiv
 span, horizontal tail, fuselage and fin (body axes: x forward, y right, z down, origin at
 the CG); ``effective_wind`` reduces the samples to a uniform wind and the rates
 pw = dWz/dy, qw = -dWz/dx, rw = dWy/dx (Etkin). Source: Dogan et al., J. Aircraft 42(6),
-2005 (doi 10.2514/1.7579); docs/flows-and-hose.md "Wind over a receiver".
+2005 (doi 10.2514/1.7579); docs/notes/flows-and-hose.md "Wind over a receiver".
 """
 
 from __future__ import annotations

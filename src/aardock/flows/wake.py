@@ -5,7 +5,7 @@ The bound vortex lies along the wing at x = 0 from y = -b'/2 to +b'/2 (circulati
 +y, i.e. lift up); the trailing legs run from x = 0 to x = -inf at y = +-b'/2, z = 0.
 An optional weaker tail horseshoe (assumed span and strength ratios, see kc135r.toml) sits
 at x = -tail_arm. Sources: Dogan et al., J. Aircraft 42(6), 2005 (doi 10.2514/1.7579);
-Burnham & Hallock core; docs/flows-and-hose.md.
+Burnham & Hallock core; docs/notes/flows-and-hose.md.
 """
 
 from __future__ import annotations
@@ -152,7 +152,7 @@ def core_radius(aft_m, params):
     """Core radius (m) at a point ``aft_m`` metres behind a bound vortex.
 
     Constant: rc0 = 0.035 b. Growing: rc = max(rc0, 2.24 sqrt(nu tau)), tau = aft/V,
-    nu = 0.06 Gamma (flows-and-hose.md); the core of a leg is taken at the point's station.
+    nu = 0.06 Gamma (docs/notes/flows-and-hose.md); the core of a leg is taken at the point's station.
     """
     rc0 = params[WK_RC0]
     if params[WK_GROWING] == 0.0 or aft_m <= 0.0:

@@ -1,0 +1,44 @@
+"""Campaign throughput: N runs of case2-moderate per controller (BHOSM and FLC) on a local Dask
+cluster with 2 workers, wall time including cluster start-up, and the throughput of 2 workers
+against 1 (measured on a smaller campaign of the same runs).
+
+    PYTHONPATH=src python benchmarks/bench_campaign.py [--runs 1000] [--ratio-runs 100]
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+
+
+def timed(runs, workers, out):
+    from aardock.campaign import run_campaign
+
+    t0 = time.perf_counter()
+    summary = run_campaign("case2-moderate", runs, ("bhosm", "flc"), workers=workers,
+                           out_dir=out, seed=2026, batch=20, progress=False)
+    return time.perf_counter() - t0, summary
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--runs", type=int, default=1000)
+    ap.add_argument("--ratio-runs", type=int, default=100)
+    a = ap.parse_args()
+    with tempfile.TemporaryDirectory() as d:
+        t1, _ = timed(a.ratio_runs, 1, f"{d}/w1")
+        t2, _ = timed(a.ratio_runs, 2, f"{d}/w2")
+        n = 2 * a.ratio_runs
+        print(f"{n} runs: 1 worker {t1:.1f} s ({n / t1:.2f} runs/s), 2 workers {t2:.1f} s "
+              f"({n / t2:.2f} runs/s); throughput ratio 2/1 = {t1 / t2:.2f}")
+        tf, s = timed(a.runs, 2, f"{d}/full")
+        print(f"{2 * a.runs} runs (BHOSM and FLC) with 2 workers incl. start-up: {tf:.1f} s "
+              f"({2 * a.runs / tf:.2f} runs/s)")
+        for k, v in s["controllers"].items():
+            print(f"  {k}: success {v['successes']}/{v['runs']}, Wilson 95 % "
+                  f"[{v['wilson95'][0]:.3f}, {v['wilson95'][1]:.3f}]")
+
+
+if __name__ == "__main__":
+    main()
