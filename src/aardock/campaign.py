@@ -243,7 +243,7 @@ def run_campaign(scenario: str | Scenario, runs: int, controllers=("bhosm", "flc
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     done = read_table(out_dir)
-    have = set(zip(done["controller"], done["run_id"])) if len(done) else set()
+    have = set(zip(done["controller"], done["run_id"], strict=False)) if len(done) else set()
     todo = [(k, kind) for kind in controllers for k in range(runs) if (kind, k) not in have]
     if max_runs_this_call is not None:
         todo = todo[:max_runs_this_call]

@@ -119,7 +119,7 @@ def comparison_figures(runs: dict, out_dir) -> list[Path]:
         ax[0].plot(tk[wk], x[wk, 1], color=COLORS.get(k), label=k)
         ax[1].plot(tk[wk], x[wk, 2], color=COLORS.get(k), label=k)
         ax[2].plot(tk[wk], fs[wk, 0] - scn.tanker.speed_mps, color=COLORS.get(k), label=k)
-    for a, lab in zip(ax, ["CG y (m)", "CG z (m)", "Vk - Vk* (m/s)"]):
+    for a, lab in zip(ax, ["CG y (m)", "CG z (m)", "Vk - Vk* (m/s)"], strict=False):
         a.set_ylabel(lab)
         a.grid(alpha=0.3)
         a.legend(fontsize=7)
@@ -133,9 +133,9 @@ def comparison_figures(runs: dict, out_dir) -> list[Path]:
     for k, (res, _) in runs.items():
         tk, wk = _window(res)
         fs = res.column("fs")
-        for a, (lab, j) in zip(ax, names):
+        for a, (_lab, j) in zip(ax, names, strict=False):
             a.plot(tk[wk], np.degrees(fs[wk, j]), color=COLORS.get(k), lw=0.8, label=k)
-    for a, (lab, _) in zip(ax, names):
+    for a, (lab, _) in zip(ax, names, strict=False):
         a.set_ylabel(lab)
         a.grid(alpha=0.3)
         a.legend(fontsize=7)
@@ -151,7 +151,7 @@ def comparison_figures(runs: dict, out_dir) -> list[Path]:
         for j, a in enumerate(ax):
             a.plot(tk[wk], np.degrees(u[wk, j]) if j < 3 else u[wk, j], color=COLORS.get(k),
                    lw=0.7, label=k)
-    for a, lab in zip(ax, labs):
+    for a, lab in zip(ax, labs, strict=False):
         a.set_ylabel(lab)
         a.grid(alpha=0.3)
         a.legend(fontsize=7)

@@ -38,12 +38,12 @@ COLUMNS: dict[str, list[tuple[str, str, str]]] = {
     "drogue": [(f"drogue_{a}", "m", f"drogue centre {a}") for a in ("north", "east", "down")],
     "probe": [(f"probe_{a}", "m", f"probe tip {a}") for a in ("north", "east", "down")],
     "e_yz": [("e_y", "m", "probe minus drogue, east"), ("e_z", "m", "probe minus drogue, down")],
-    "co": [(f"cmd_{n}", u, f"command of loop state {n}") for n, u in zip(_LOOP, _CMD_UNITS)]
-    + [(f"err_{n}", u, f"loop error of {n}") for n, u in zip(_LOOP, _CMD_UNITS)]
+    "co": [(f"cmd_{n}", u, f"command of loop state {n}") for n, u in zip(_LOOP, _CMD_UNITS, strict=False)]
+    + [(f"err_{n}", u, f"loop error of {n}") for n, u in zip(_LOOP, _CMD_UNITS, strict=False)]
     + [("t1", "rad", "virtual input t1"), ("t2", "rad", "virtual input t2"),
        ("t1_cmd", "rad", "commanded t1"), ("t2_cmd", "rad", "commanded t2")],
     "fhat": [(f"fhat_{n}", u, f"HOSMO disturbance estimate, loop state {n}")
-             for n, u in zip(_LOOP, _FHAT_UNITS)],
+             for n, u in zip(_LOOP, _FHAT_UNITS, strict=False)],
     "wind": [(f"wind_{a}", "m/s", f"effective wind over the receiver, {a}")
              for a in ("north", "east", "down")],
     "wind_rates": [(f"wind_{a}", "rad/s", f"wind-induced rate {a}") for a in ("p", "q", "r")],
@@ -78,7 +78,7 @@ def metrics_of(res: RunResult, t0: float | None = None, R0: float = 0.3) -> dict
     for k, v in m.items():
         if k.startswith(("rms_", "tv_")):
             out[k] = v
-    out["saturated_s"] = dict(zip([n for n, _ in _CONTROLS], map(float, res.sat_time)))
+    out["saturated_s"] = dict(zip([n for n, _ in _CONTROLS], map(float, res.sat_time), strict=False))
     if res.diverged:
         # a run that stopped early did not dock over the whole window
         out["time_outside_R0_s"] = float(out["time_outside_R0_s"]) + max(
