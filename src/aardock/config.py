@@ -110,6 +110,16 @@ class Gains(BaseModel):
     derivatives: Literal["td", "model"] = "td"  # inner virtual-command derivatives
     observer_substeps: StrictInt = Field(1, ge=1, le=100)
     probe_arm_tau_s: float = Field(2.0, ge=0, le=100, **_F)  # low-pass of R_IB p_bp in eq 12
+    ref_order: StrictInt = Field(0, ge=0, le=2)  # drogue acc (1) and jerk (2) fed forward
+    r_acc: float = Field(50.0, gt=0, **_F)  # TD speed factor, acceleration stage [m/s^3]
+    r_jerk: float = Field(500.0, gt=0, **_F)  # TD speed factor, jerk stage [m/s^4]
+    td_h0_ref_factor: float | None = Field(None, gt=0, **_F)  # drogue TD chain h0/h (None: td_h0_factor)
+    # observer linear bandwidth inside a boundary layer (rad/s; 0 = plain super-twisting, the
+    # paper): one value for all loops or [Vk, X1, X2, X3, X4]
+    observer_bw: float | tuple[float, float, float, float, float] = 0.0
+    # floor of t2* = (alpha_k - alpha_0) cos mu (deg; None = no floor, the paper): a minimum
+    # normal load factor, keeping mu* = atan(t1*/t2*) away from its singularity
+    t2_min_deg: float | None = Field(None, **_F)
 
 
 class Controller(BaseModel):

@@ -44,6 +44,12 @@ from .control.cascade import (
     CP_MODE,
     CP_MU_MAX,
     CP_OBS_SUB,
+    CP_REF_ORDER,
+    CP_T2_MIN,
+    CP_OBS_PHI,
+    CP_R_ACC,
+    CP_R_JERK,
+    CP_TD_H0_REF,
     CP_R,
     CP_SIZE,
     CP_TD_H,
@@ -161,6 +167,7 @@ def run_loop(n_steps, dt, n_sub, t_track, V_t, tanker0, pod_off, x, u_act, hpos,
     u_cmd = np.zeros(4)
     co = np.zeros(CO_SIZE)
     yz = np.zeros(2)
+    yz_ref = np.zeros(2)
     pwork = np.zeros(89)
     probe = np.zeros(3)
     pod_v[0] = V_t
@@ -196,14 +203,16 @@ def run_loop(n_steps, dt, n_sub, t_track, V_t, tanker0, pod_off, x, u_act, hpos,
                        + C[1 + i, 2] * ac_ctrl[AC_PROBE + 2])
                 probe_off[i] += kf * (arm - probe_off[i])
         if control_on:
-            if t >= t_track - 1e-9:
-                # eq 12: CG command = drogue - R_IB p_bp, with R_IB p_bp low-passed
-                yz[0] = hpos[nn - 1, 1] - probe_off[0]
-                yz[1] = hpos[nn - 1, 2] - probe_off[1]
+            # eq 12: CG command = drogue - R_IB p_bp, with R_IB p_bp low-passed
+            yz_ref[0] = hpos[nn - 1, 1] - probe_off[0]
+            yz_ref[1] = hpos[nn - 1, 2] - probe_off[1]
+            tracking = t >= t_track - 1e-9
+            if tracking:
+                yz[0], yz[1] = yz_ref[0], yz_ref[1]
             else:
                 yz[0], yz[1] = station_yz[0], station_yz[1]
             observer_update(xm, fs, u_act, rho, ac_ctrl, cp, cs, cwork)
-            controller_step(xm, fs, yz, vk_ref, rho, ac_ctrl, cp, cs, cwork, u_cmd, co)
+            controller_step(xm, fs, yz, yz_ref, tracking, vk_ref, rho, ac_ctrl, cp, cs, cwork, u_cmd, co)
             actuator_step(u_cmd, u_act, act_lo, act_hi, act_tau, dt, sat_time)
         # log
         row = log[k]
@@ -299,6 +308,17 @@ def controller_params(scn: Scenario, kind: str | None = None) -> np.ndarray:
     cp[CP_FF] = g.feedforward
     cp[CP_DERIV] = 1.0 if g.derivatives == "model" else 0.0
     cp[CP_OBS_SUB] = g.observer_substeps
+    cp[CP_REF_ORDER] = g.ref_order
+    cp[CP_T2_MIN] = -1e9 if g.t2_min_deg is None else math.radians(g.t2_min_deg)
+    bw = g.observer_bw if isinstance(g.observer_bw, tuple) else (g.observer_bw,) * 5
+    bw11 = [bw[0], bw[1], bw[1], bw[2], bw[2], bw[3], bw[3], bw[3], bw[4], bw[4], bw[4]]
+    for i in range(11):
+        w = bw11[i]
+        if w < 0:
+            raise ValueError("observer_bw must be >= 0")
+        cp[CP_OBS_PHI + i] = 1.1 * cp[CP_GAMMA + i] / (w * w) if w > 0 else 0.0
+    cp[CP_R_ACC], cp[CP_R_JERK] = g.r_acc, g.r_jerk
+    cp[CP_TD_H0_REF] = (g.td_h0_ref_factor or g.td_h0_factor) * h
     cp[CP_CROSS] = 1.0 if (kind == "bhosm" and g.cross_terms) else 0.0
     return cp
 

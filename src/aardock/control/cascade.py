@@ -35,7 +35,7 @@ from numba import njit
 
 from ..affine import loop_matrices, virtual_input, zero_lift_alpha
 from ..flightpath import FS_ALPHA_K, FS_BETA, FS_BETA_K, FS_CHI, FS_GAMMA, FS_MU, FS_VK
-from .hosmo import hosmo_step
+from .hosmo import hosmo_step_bl
 from .linalg3 import solve3
 from .smc import sgn, sig
 from .td import td_step
@@ -59,7 +59,13 @@ CP_FILTERED = 46    # 1 = loop errors against the TD-filtered command x1, 0 = th
 CP_FF = 47          # weight of the TD derivatives of the inner virtual commands (1 = paper)
 CP_DERIV = 48       # inner command derivatives: 0 = TD (paper), 1 = model-based
 CP_OBS_SUB = 49     # observer substeps per controller step (1 = plain forward Euler)
-CP_SIZE = 50
+CP_REF_ORDER = 50   # drogue-command derivatives beyond the first fed forward (0, 1 = acc, 2 = +jerk)
+CP_R_ACC = 51       # TD speed factor of the acceleration stage [m/s^3]
+CP_R_JERK = 52      # TD speed factor of the jerk stage [m/s^4]
+CP_TD_H0_REF = 53   # h0 of the drogue-command TD chain [s]
+CP_OBS_PHI = 54     # 11 observer boundary layers (0 = plain super-twisting, the paper)
+CP_T2_MIN = 65      # floor of t2* (rad; -1e9 = none, the paper)
+CP_SIZE = 66
 MODE_BHOSM, MODE_FLC = 0, 1
 
 # controller state record
@@ -73,15 +79,22 @@ CS_FPREV = 48       # 11 previous disturbance estimates (for the two-step mean)
 CS_XPREV = 59       # 11 loop states at the previous step
 CS_BUPREV = 70      # 11 B u at the previous step
 CS_OBS = 81         # 1 once the observers have a previous step
-CS_ACC = 82         # 3 spare (reference accelerations)
-CS_SIZE = 85
+CS_ACC = 82         # 3 spare
+CS_RA1 = 85         # 2 acceleration-stage TD positions (track the y, z velocity estimates)
+CS_RA2 = 87         # 2 drogue acceleration estimates
+CS_RJ1 = 89         # 2 jerk-stage TD positions (track the acceleration estimates)
+CS_RJ2 = 91         # 2 drogue jerk estimates
+CS_SIZE = 93
 
 # controller output record (logged)
 CO_CMD = 0          # 11 commands [Vk*, y*, z*, nu1(2), X3*(3), nu3(3)]
 CO_ERR = 11         # 11 errors in the loop layout
 CO_T = 22           # 2 measured virtual input t
 CO_TSTAR = 24       # 2 commanded t*
-CO_SIZE = 26
+CO_DX3C = 26        # 3 attitude command rates used (dX3*/dt)
+CO_C3 = 29          # 3 attitude cross terms c3
+CO_DBG = 32         # 6 debug: dnu1c, dX2c, dX1y-dX1y*, dt1, ddnu1c, e2c
+CO_SIZE = 38
 
 # work layout
 W_X = 0             # 11 measured loop states
@@ -98,7 +111,8 @@ W_E3 = 83           # 3 attitude errors
 W_DX3C = 86         # 3 attitude command rates
 W_XI = 89           # 11 interpolated measurement (observer substeps)
 W_BUI = 100         # 11 interpolated B u
-W_SIZE = 111
+W_RACC = 111        # 2 TD speed factors of the reference chain
+W_SIZE = 113
 
 
 @njit(cache=True)
@@ -142,9 +156,15 @@ def controller_init(x, fs, fhat0, cs):
 
 
 @njit(cache=True)
-def controller_step(x, fs, target_yz, vk_ref, rho, ac, cp, cs, work, u_out, co):
+def controller_step(x, fs, target_yz, ref_yz, tracking, vk_ref, rho, ac, cp, cs, work, u_out, co):
     """One controller step: measured plant state x, flight state fs, y-z target of the CG,
     ground-speed reference -> commands u_out = [da, de, dr, dT] (before actuators); co logs.
+
+    ref_yz is the drogue-based CG command at every step and tracking (bool) says whether the
+    controller follows it (else it holds target_yz, the pre-contact station). The drogue TD
+    chain always runs on ref_yz, so that at the start of tracking its velocity, acceleration
+    and jerk estimates are already settled (a TD started at the station sees the moving drogue
+    as a step and its derivative transient commanded 40 deg of bank at t = 30 s).
 
     Derivatives of the exogenous commands (drogue y, z and Vk*) always come from Han's TD.
     Derivatives of the inner virtual commands nu1, t*, nu3 come from their TDs (CP_DERIV = 0,
@@ -183,30 +203,62 @@ def controller_step(x, fs, target_yz, vk_ref, rho, ac, cp, cs, work, u_out, co):
     first = cs[CS_READY] == 0.0
     ref = td1 if cp[CP_FILTERED] != 0.0 else cmd
     # ---- exogenous commands (TD) -----------------------------------------------------------
-    cmd[0], cmd[1], cmd[2] = vk_ref, target_yz[0], target_yz[1]
+    cmd[0], cmd[1], cmd[2] = vk_ref, ref_yz[0], ref_yz[1]
     if first:
         for i in range(3):
             td1[i] = cmd[i]
             td2[i] = 0.0
             cs[CS_ACC + i] = 0.0
-    td_step(td1[0:3], td2[0:3], cmd[0:3], rr[0:3], h, h0)
-    # d2X1*/dt2 is neglected: the TD's own acceleration fhan is bang-bang (+-r1) whenever the
-    # drogue moves, and feeding it forward kicked mu* by ~10 deg
+    h0r = cp[CP_TD_H0_REF]
+    td_step(td1[0:3], td2[0:3], cmd[0:3], rr[0:3], h, h0r)
+    # Higher derivatives of the drogue command. The TD's own acceleration fhan is bang-bang
+    # (+-r1) whenever the drogue moves, so it is not fed forward; instead a second TD tracks the
+    # velocity estimate td2 (its x2 is d2X1*/dt2) and a third tracks that (its x2 is d3X1*/dt3).
+    # The bank command is set by the drogue's lateral acceleration (tan mu ~ a_y / g) and the
+    # roll-rate command by its jerk, so without them dnu1/dt and dt*/dt miss the terms that
+    # dominate them (the drogue accelerates at up to 2-4 m/s^2 in these scenarios).
+    ra1, ra2 = cs[CS_RA1:CS_RA1 + 2], cs[CS_RA2:CS_RA2 + 2]
+    rj1, rj2 = cs[CS_RJ1:CS_RJ1 + 2], cs[CS_RJ2:CS_RJ2 + 2]
+    order = int(cp[CP_REF_ORDER])
+    if first:
+        for i in range(2):
+            ra1[i] = td2[1 + i]
+            ra2[i] = 0.0
+            rj1[i] = 0.0
+            rj2[i] = 0.0
+    racc = work[W_RACC:W_RACC + 2]
+    racc[0], racc[1] = cp[CP_R_ACC], cp[CP_R_ACC]
+    td_step(ra1, ra2, td2[1:3], racc, h, h0r)
+    racc[0], racc[1] = cp[CP_R_JERK], cp[CP_R_JERK]
+    td_step(rj1, rj2, ra2, racc, h, h0r)
     acc_y, acc_z = 0.0, 0.0
+    jrk_y, jrk_z = 0.0, 0.0
+    if order >= 1:
+        acc_y, acc_z = ra2[0], ra2[1]
+    if order >= 2:
+        jrk_y, jrk_z = rj2[0], rj2[1]
+    vel_y, vel_z = td2[1], td2[2]
+    pos_y, pos_z = td1[1], td1[2]
+    if cp[CP_FILTERED] == 0.0:
+        pos_y, pos_z = cmd[1], cmd[2]
+    if not tracking:  # hold the station: fixed command, no feedforward
+        pos_y, pos_z = target_yz[0], target_yz[1]
+        vel_y, vel_z, acc_y, acc_z, jrk_y, jrk_z = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     # ---- ground speed (26) ------------------------------------------------------------------
     e_vk = X[0] - td1[0]
     u_out[3] = (-fh[0] + td2[0] - H[0] * e_vk) / bvk
     # ---- position loop (14) -----------------------------------------------------------------
-    e1y, e1z = X[1] - td1[1], X[2] - td1[2]
-    cmd[3] = (-fh[1] + td2[1] - H[1] * e1y) / B1[0]
-    cmd[4] = (-fh[2] + td2[2] - H[2] * e1z) / B1[1]
+    # position error against the filtered (paper) or the raw drogue command
+    e1y, e1z = X[1] - pos_y, X[2] - pos_z
+    cmd[3] = (-fh[1] + vel_y - H[1] * e1y) / B1[0]
+    cmd[4] = (-fh[2] + vel_z - H[2] * e1z) / B1[1]
     dX1y, dX1z = fh[1] + B1[0] * X[3], fh[2] + B1[1] * X[4]  # model rate of X1
     if first:
         td1[3], td1[4] = cmd[3], cmd[4]
     td_step(td1[3:5], td2[3:5], cmd[3:5], rr[3:5], h, h0)
     if model_d:
-        dnu1c = (acc_y - H[1] * (dX1y - td2[1])) / B1[0]
-        dnu1g = (acc_z - H[2] * (dX1z - td2[2])) / B1[1]
+        dnu1c = (acc_y - H[1] * (dX1y - vel_y)) / B1[0]
+        dnu1g = (acc_z - H[2] * (dX1z - vel_z)) / B1[1]
     else:
         dnu1c, dnu1g = ff * td2[3], ff * td2[4]
     # ---- flight-path loop (17) --------------------------------------------------------------
@@ -216,6 +268,11 @@ def controller_step(x, fs, target_yz, vk_ref, rho, ac, cp, cs, work, u_out, co):
         c2c, c2g = e1y / B1[0], e1z / B1[1]  # B1^T e1 / |B1|^2 = B1^-1 e1 (B1 diagonal, |B1| = Vk)
     t1 = (-fh[3] + dnu1c - H[3] * e2c - c2c) / B2[0]
     t2 = (-fh[4] + dnu1g - H[4] * e2g - c2g) / B2[1]
+    # load-factor floor: t2 = (alpha - alpha_0) cos mu ~ normal load factor; near t2 = 0 the map
+    # mu* = atan(t1/t2) is singular (bank swings of +-60 deg on a small t2*)
+    t2_clamped = t2 < cp[CP_T2_MIN]
+    if t2_clamped:
+        t2 = cp[CP_T2_MIN]
     a_bar = math.sqrt(t1 * t1 + t2 * t2)
     if t2 < 0.0:
         a_bar = -a_bar
@@ -231,16 +288,20 @@ def controller_step(x, fs, target_yz, vk_ref, rho, ac, cp, cs, work, u_out, co):
     if first:
         td1[5], td1[6], td1[7] = cmd[5], cmd[6], cmd[7]
     td_step(td1[5:8], td2[5:8], cmd[5:8], rr[5:8], h, h0)
+    dbg_dt1, dbg_ddnu1c = 0.0, 0.0
     if model_d:
         dX2c, dX2g = fh[3] + B2[0] * tm[0], fh[4] + B2[1] * tm[1]  # model rate of X2
         # d2nu1/dt2 ~ -H1 (dX2^/dt - d2X1*/dt2 / B1); dc2/dt = (dX1^/dt - dX1*/dt) / B1
-        ddnu1c = -H[1] * (dX2c - acc_y / B1[0])
-        ddnu1g = -H[2] * (dX2g - acc_z / B1[1])
+        ddnu1c = jrk_y / B1[0] - H[1] * (dX2c - acc_y / B1[0])
+        ddnu1g = jrk_z / B1[1] - H[2] * (dX2g - acc_z / B1[1])
         dt1 = (ddnu1c - H[3] * (dX2c - dnu1c)) / B2[0]
         dt2 = (ddnu1g - H[4] * (dX2g - dnu1g)) / B2[1]
         if cross:
-            dt1 -= (dX1y - td2[1]) / B1[0] / B2[0]
-            dt2 -= (dX1z - td2[2]) / B1[1] / B2[1]
+            dt1 -= (dX1y - vel_y) / B1[0] / B2[0]
+            dt2 -= (dX1z - vel_z) / B1[1] / B2[1]
+        dbg_dt1, dbg_ddnu1c = dt1, ddnu1c
+        if t2_clamped:
+            dt2 = 0.0
         a2 = t1 * t1 + t2 * t2
         dX3c[0] = (t1 * dt1 + t2 * dt2) / a_bar if a_bar != 0.0 else 0.0
         dX3c[1] = 0.0
@@ -256,6 +317,7 @@ def controller_step(x, fs, target_yz, vk_ref, rho, ac, cp, cs, work, u_out, co):
     else:
         v3[0], v3[1], v3[2] = 0.0, 0.0, 0.0
     for i in range(3):
+        co[CO_C3 + i] = v3[i]
         v3b[i] = -fh[5 + i] + dX3c[i] - H[5 + i] * e3[i] - v3[i]
     solve3(B3, v3b, v3)
     cmd[8], cmd[9], cmd[10] = v3[0], v3[1], v3[2]
@@ -297,6 +359,10 @@ def controller_step(x, fs, target_yz, vk_ref, rho, ac, cp, cs, work, u_out, co):
     co[CO_ERR], co[CO_ERR + 1], co[CO_ERR + 2] = e_vk, e1y, e1z
     co[CO_T], co[CO_T + 1] = tm[0], tm[1]
     co[CO_TSTAR], co[CO_TSTAR + 1] = t1, t2
+    for i in range(3):
+        co[CO_DX3C + i] = dX3c[i]
+    co[CO_DBG], co[CO_DBG + 1], co[CO_DBG + 2] = dnu1c, fh[3] + B2[0] * tm[0], dX1y - vel_y
+    co[CO_DBG + 3], co[CO_DBG + 4], co[CO_DBG + 5] = dbg_dt1, dbg_ddnu1c, e2c
 
 
 @njit(cache=True)
@@ -341,8 +407,9 @@ def observer_update(x, fs, u_applied, rho, ac, cp, cs, work):
             for i in range(N_LOOP):
                 xi[i] = xprev[i] + (X[i] - xprev[i]) * f0
                 bui[i] = buprev[i] + (bu[i] - buprev[i]) * f1
-            hosmo_step(cs[CS_XHAT:CS_XHAT + N_LOOP], cs[CS_FHAT:CS_FHAT + N_LOOP], xi, bui,
-                       cp[CP_GAMMA:CP_GAMMA + N_LOOP], cp[CP_TD_H] / nsub)
+            hosmo_step_bl(cs[CS_XHAT:CS_XHAT + N_LOOP], cs[CS_FHAT:CS_FHAT + N_LOOP], xi, bui,
+                          cp[CP_GAMMA:CP_GAMMA + N_LOOP], cp[CP_OBS_PHI:CP_OBS_PHI + N_LOOP],
+                          cp[CP_TD_H] / nsub)
     for i in range(N_LOOP):
         xprev[i] = X[i]
         buprev[i] = bu[i]

@@ -45,3 +45,28 @@ def hosmo_step(xhat, fhat, x, bu, gamma, dt):
         g = gamma[i]
         xhat[i] += dt * (bu[i] + 1.5 * math.sqrt(g) * sig(e, 0.5) + fhat[i])
         fhat[i] += dt * 1.1 * g * sgn(e)
+
+
+@njit(cache=True)
+def hosmo_step_bl(xhat, fhat, x, bu, gamma, phi, dt):
+    """``hosmo_step`` with a boundary layer of width phi[i] (phi[i] = 0: the plain observer).
+
+    Outside |X - Xhat| <= phi the law is the super-twisting one; inside, sign(e) becomes e/phi and
+    sig(e)^1/2 becomes e/sqrt(phi) (both continuous at |e| = phi), so the observer is linear
+    there: s^2 + 1.5 sqrt(Gamma/phi) s + 1.1 Gamma/phi, i.e. natural frequency
+    w = sqrt(1.1 Gamma/phi) and damping 1.5/(2 sqrt(1.1)) = 0.72 whatever Gamma. Choosing
+    phi = 1.1 Gamma / w^2 gives the estimate a bandwidth w and removes the discrete sign's
+    chattering of 1.1 Gamma dt per step (Slotine's boundary layer applied to the observer).
+    """
+    for i in range(xhat.shape[0]):
+        e = x[i] - xhat[i]
+        g = gamma[i]
+        p = phi[i]
+        if p > 0.0 and abs(e) < p:
+            s1 = e / math.sqrt(p)
+            s0 = e / p
+        else:
+            s1 = sig(e, 0.5)
+            s0 = sgn(e)
+        xhat[i] += dt * (bu[i] + 1.5 * math.sqrt(g) * s1 + fhat[i])
+        fhat[i] += dt * 1.1 * g * s0
