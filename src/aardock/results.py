@@ -41,7 +41,10 @@ COLUMNS: dict[str, list[tuple[str, str, str]]] = {
     "co": [(f"cmd_{n}", u, f"command of loop state {n}") for n, u in zip(_LOOP, _CMD_UNITS, strict=False)]
     + [(f"err_{n}", u, f"loop error of {n}") for n, u in zip(_LOOP, _CMD_UNITS, strict=False)]
     + [("t1", "rad", "virtual input t1"), ("t2", "rad", "virtual input t2"),
-       ("t1_cmd", "rad", "commanded t1"), ("t2_cmd", "rad", "commanded t2")],
+       ("t1_cmd", "rad", "commanded t1"), ("t2_cmd", "rad", "commanded t2")]
+    + [(f"cmd_rate_{n}", "rad/s", f"commanded rate of {n} used by the attitude loop")
+       for n in ("alpha_k", "beta_k", "mu")]
+    + [(f"cross_{n}", "rad/s", f"back-stepping cross term c3, {n} row") for n in ("alpha_k", "beta_k", "mu")],
     "fhat": [(f"fhat_{n}", u, f"HOSMO disturbance estimate, loop state {n}")
              for n, u in zip(_LOOP, _FHAT_UNITS, strict=False)],
     "wind": [(f"wind_{a}", "m/s", f"effective wind over the receiver, {a}")

@@ -93,8 +93,7 @@ CO_T = 22           # 2 measured virtual input t
 CO_TSTAR = 24       # 2 commanded t*
 CO_DX3C = 26        # 3 attitude command rates used (dX3*/dt)
 CO_C3 = 29          # 3 attitude cross terms c3
-CO_DBG = 32         # 6 debug: dnu1c, dX2c, dX1y-dX1y*, dt1, ddnu1c, e2c
-CO_SIZE = 38
+CO_SIZE = 32
 
 # work layout
 W_X = 0             # 11 measured loop states
@@ -288,7 +287,6 @@ def controller_step(x, fs, target_yz, ref_yz, tracking, vk_ref, rho, ac, cp, cs,
     if first:
         td1[5], td1[6], td1[7] = cmd[5], cmd[6], cmd[7]
     td_step(td1[5:8], td2[5:8], cmd[5:8], rr[5:8], h, h0)
-    dbg_dt1, dbg_ddnu1c = 0.0, 0.0
     if model_d:
         dX2c, dX2g = fh[3] + B2[0] * tm[0], fh[4] + B2[1] * tm[1]  # model rate of X2
         # d2nu1/dt2 ~ -H1 (dX2^/dt - d2X1*/dt2 / B1); dc2/dt = (dX1^/dt - dX1*/dt) / B1
@@ -299,7 +297,6 @@ def controller_step(x, fs, target_yz, ref_yz, tracking, vk_ref, rho, ac, cp, cs,
         if cross:
             dt1 -= (dX1y - vel_y) / B1[0] / B2[0]
             dt2 -= (dX1z - vel_z) / B1[1] / B2[1]
-        dbg_dt1, dbg_ddnu1c = dt1, ddnu1c
         if t2_clamped:
             dt2 = 0.0
         a2 = t1 * t1 + t2 * t2
@@ -361,8 +358,6 @@ def controller_step(x, fs, target_yz, ref_yz, tracking, vk_ref, rho, ac, cp, cs,
     co[CO_TSTAR], co[CO_TSTAR + 1] = t1, t2
     for i in range(3):
         co[CO_DX3C + i] = dX3c[i]
-    co[CO_DBG], co[CO_DBG + 1], co[CO_DBG + 2] = dnu1c, fh[3] + B2[0] * tm[0], dX1y - vel_y
-    co[CO_DBG + 3], co[CO_DBG + 4], co[CO_DBG + 5] = dbg_dt1, dbg_ddnu1c, e2c
 
 
 @njit(cache=True)
