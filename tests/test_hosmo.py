@@ -125,3 +125,48 @@ def test_sig_equals_signed_power_and_is_odd(x, k):
 def test_sig_and_sgn_are_zero_at_zero():
     assert sig(0.0, 0.5) == 0.0 and sig(0.0, 0.0) == 0.0 and sgn(0.0) == 0.0
     assert sig(-4.0, 0.5) == -2.0 and sgn(-3.0) == -1.0 and sgn(2.0) == 1.0
+
+
+def test_boundary_layer_observer_equals_plain_one_outside_and_without_layer():
+    from aardock.control.hosmo import hosmo_step, hosmo_step_bl
+
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        xh, fh = rng.normal(size=3), rng.normal(size=3)
+        x, bu, g = rng.normal(size=3), rng.normal(size=3), rng.uniform(0.01, 1.0, 3)
+        a1, b1 = xh.copy(), fh.copy()
+        a2, b2 = xh.copy(), fh.copy()
+        hosmo_step(a1, b1, x, bu, g, 0.02)
+        hosmo_step_bl(a2, b2, x, bu, g, np.zeros(3), 0.02)  # phi = 0: the plain observer
+        np.testing.assert_array_equal(a1, a2)
+        np.testing.assert_array_equal(b1, b2)
+
+
+def test_boundary_layer_observer_is_linear_with_the_chosen_bandwidth():
+    # inside the layer: s^2 + 1.5 sqrt(G/phi) s + 1.1 G/phi, so phi = 1.1 G / w^2 gives
+    # natural frequency w; the estimate of a constant F converges without sign chattering
+    from aardock.control.hosmo import hosmo_step_bl
+
+    G, w, dt, F = np.array([0.2]), 10.0, 1e-3, 0.3
+    phi = 1.1 * G / w**2
+    xh, fh = np.zeros(1), np.array([F - 0.5 * 1.1 * G[0] / w])  # start inside the layer
+    x = np.zeros(1)
+    err = []
+    for _ in range(3000):
+        hosmo_step_bl(xh, fh, x, np.zeros(1), G, phi, dt)
+        x[0] += dt * F  # the true state: dX/dt = F
+        err.append(fh[0] - F)
+    err = np.array(err)
+    assert abs(err[-1]) < 1e-6
+    # linear second-order decay at rate zeta*w = 0.72 * 10 /s: after 1 s the error is < 1e-2 of
+    # its start (exp(-7.2) ~ 7e-4, with margin for the initial transient)
+    assert abs(err[1000]) < 1e-2 * abs(err[0])
+    # the damped mode (w_d = 6.9 rad/s) crosses zero every ~0.45 s: a handful of sign changes in
+    # 1.5 s, where the plain super-twisting observer's discrete sign flips almost every step
+    assert np.count_nonzero(np.diff(np.sign(err[1500:]))) <= 6
+    xh, fh, x, plain = np.zeros(1), np.array([F]), np.zeros(1), []
+    for _ in range(3000):
+        hosmo_step_bl(xh, fh, x, np.zeros(1), G, np.zeros(1), dt)
+        x[0] += dt * F
+        plain.append(fh[0] - F)
+    assert np.count_nonzero(np.diff(np.sign(plain[1500:]))) > 100
