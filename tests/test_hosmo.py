@@ -164,7 +164,7 @@ def test_boundary_layer_observer_is_linear_with_the_chosen_bandwidth():
     # the damped mode (w_d = 6.9 rad/s) crosses zero every ~0.45 s: a handful of sign changes in
     # 1.5 s, where the plain super-twisting observer's discrete sign flips almost every step
     assert np.count_nonzero(np.diff(np.sign(err[1500:]))) <= 6
-    xh, fh, x, plain = np.zeros(1), np.array([F]), np.zeros(1), []
+    xh, fh, x, plain = np.zeros(1), np.array([F - 0.5 * 1.1 * G[0] / w]), np.zeros(1), []
     for _ in range(3000):
         hosmo_step_bl(xh, fh, x, np.zeros(1), G, np.zeros(1), dt)
         x[0] += dt * F
