@@ -41,17 +41,20 @@ def main():
     t_start = time.perf_counter()
     figdir = ROOT / "docs" / "figures"
     cases = ["case1-light", "case2-moderate"]
-    drogue, tuned, paper_gains, camp = {}, {}, {}, {}
-    for c in cases:
+    drogue, tuned, paper_gains, camp, mil = {}, {}, {}, {}, {}
+    for c in cases + [f"{c}-mil" for c in cases]:
         scn = load_scenario(c)
         d = simulate_drogue(scn)
         drogue[c] = drogue_statistics(d["t"], d["drogue"], scn.timing.metrics_start_s)
+    for c in cases:
+        scn = load_scenario(c)
         runs = {}
         for k in ("bhosm", "flc"):
             res = simulate(scn, k, setup=build(scn, k))
             runs[k] = (res, metrics_of(res))
         tuned[c] = {k: m for k, (_, m) in runs.items()}
         comparison_figures(runs, figdir / c)
+        mil[c] = {k: metrics_of(simulate(load_scenario(f"{c}-mil"), k)) for k in ("bhosm", "flc")}
         pg = load_scenario(f"{c}-paper-gains")
         paper_gains[c] = {k: metrics_of(simulate(pg, k)) for k in ("bhosm", "flc")}
         out = ROOT / "build" / "reproduction-campaign" / c
@@ -67,23 +70,31 @@ def main():
          "(2018) 338-360. Paper numbers are read off its figures and Table 1 "
          "(docs/notes/paper-guide.md).", "",
          "## 1. Drogue motion, hose alone (paper Figs 4 and 12)", "",
-         "| case | y range (m) | paper | z range (m) | paper | mean y (m) | mean z (m) | paper mean (y, z) |",
+         "| scenario | turbulence sigma (m/s) | y range (m) | paper | z range (m) | paper | mean y (m) | mean z (m) |",
          "|---|---|---|---|---|---|---|---|"]
-    for c in cases:
+    for c in cases + [f"{c}-mil" for c in cases]:
         s, p = drogue[c], paper_case(c)
-        L.append(f"| {c} | {s['y_range_m']:.3f} | {p['drogue_y_range_m']} | {s['z_range_m']:.3f} | "
-                 f"{p['drogue_z_range_m']} | {s['mean_y_m']:.3f} | {s['mean_z_m']:.3f} | (-17.8, -6999.6) |")
-    L += ["", "Ranges are max - min of the drogue centre over 30-100 s with the receiver held at its "
-          "pre-contact station (bow wave on), MIL-F-8785C light / moderate turbulence at 7010 m "
-          "(sigma 0.94 / 2.10 m/s), frozen field, tanker wake (100 t KC-135R, assumed mass).", ""]
-    ratios = [drogue[c]["y_range_m"] / paper_case(c)["drogue_y_range_m"] for c in cases] + \
-             [drogue[c]["z_range_m"] / paper_case(c)["drogue_z_range_m"] for c in cases]
-    L += [f"Our drogue moves {min(ratios):.1f} to {max(ratios):.1f} times as far as the paper's. "
-          "The paper's turbulence plots (Figs 3a, 11a) peak at about +-1 and +-2 m/s per axis, "
-          "i.e. a standard deviation of roughly 0.3-0.7 m/s, below the MIL-F-8785C intensities at "
-          "7000 m that we use; its hose (ref. [43]) is not published, so our RflySimAAR-derived "
-          "15 m hose (4.1 kg/m, drogue 29.5 kg, CD 0.8, normal drag coefficient 1.2 assumed) also "
-          "differs. Our controllers therefore chase a drogue that moves more than the paper's.", ""]
+        sig = load_scenario(c).flows.turbulence_sigma_mps
+        L.append(f"| {c} | {sig if sig is not None else 'MIL-F-8785C'} | {s['y_range_m']:.3f} | "
+                 f"{p['drogue_y_range_m']} | {s['z_range_m']:.3f} | {p['drogue_z_range_m']} | "
+                 f"{s['mean_y_m']:.3f} | {s['mean_z_m']:.3f} |")
+    rat = {c: (drogue[c]["y_range_m"] / paper_case(c)["drogue_y_range_m"],
+               drogue[c]["z_range_m"] / paper_case(c)["drogue_z_range_m"]) for c in drogue}
+    shipped = [v for c in cases for v in rat[c]]
+    mils = [v for c in cases for v in rat[f"{c}-mil"]]
+    L += ["", "Max - min of the drogue centre over 30-100 s, receiver held at its pre-contact "
+          "station (bow wave on), frozen Dryden field, tanker wake (assumed 100 t KC-135R). The "
+          "paper's settled drogue is at (y, z) = (-17.8, -6999.6) m; the pod is placed so that ours "
+          "settles there.", "",
+          f"With the MIL-F-8785C intensities at 7000 m (light 0.94, moderate 2.10 m/s; `*-mil` "
+          f"scenarios) our drogue moves {min(mils):.1f}-{max(mils):.1f} times as far as the paper's. "
+          "The paper's own turbulence plots (Figs 3a, 11a) peak at about +-1 and +-2 m/s per axis, "
+          "well below a MIL record of those intensities (peaks ~3 sigma). The shipped `case1-light` "
+          "and `case2-moderate` therefore set sigma = 0.5 and 1.0 m/s, which gives drogue ranges "
+          f"{min(shipped):.1f}-{max(shipped):.1f} times the paper's; all docking results below use "
+          "them unless marked MIL. The paper's hose (its ref. [43]) is not published; ours is the "
+          "RflySimAAR-derived 15 m hose (4.1 kg/m, 29.5 kg drogue, CD 0.8; normal drag coefficient 1.2 "
+          "assumed).", ""]
     L += ["## 2. Docking, shipped (tuned) gains (paper Figs 5-18, ITAE)", ""]
     for c in cases:
         p = paper_case(c)
@@ -107,6 +118,15 @@ def main():
               f"Figures: `docs/figures/{c}/` (fig03 flows, fig04 drogue, fig05 tracking and ITAE, "
               "fig06 y-z error scatter with R0, fig07 barycentre and ground speed, fig09 angles, "
               "fig10 controls).", ""]
+    L += ["### MIL-F-8785C intensities (`*-mil`, same tuned gains)", "",
+          "| case | controller | R_max (m) | time R > R0 (s) | ITAE y | ITAE z | diverged |",
+          "|---|---|---|---|---|---|---|"]
+    for c in cases:
+        for k, m in mil[c].items():
+            L.append(f"| {c}-mil | {k} | {fmt(m.get('R_max_m'), '{:.3f}')} | "
+                     f"{fmt(m.get('time_outside_R0_s'), '{:.2f}')} | {fmt(m.get('itae_y'), '{:.1f}')} | "
+                     f"{fmt(m.get('itae_z'), '{:.1f}')} | {m['diverged']} |")
+    L += [""]
     L += ["## 3. The paper's gains as printed (Table 1, TD derivatives)", "",
           "| case | controller | R_max (m) | diverged | reason |", "|---|---|---|---|---|"]
     for c in cases:
@@ -123,36 +143,58 @@ def main():
             L.append(f"| {c} | {k} | {s['success_rate']:.3f} ({s['successes']}/{s['runs']}) | "
                      f"[{s['wilson95'][0]:.3f}, {s['wilson95'][1]:.3f}] | {fmt(s['R_max_median_m'])} | "
                      f"{fmt(s['R_max_p95_m'])} | {s['diverged']} |")
-    L += ["", "## 5. Differences and their likely causes", ""]
+    c1, c2 = tuned["case1-light"], tuned["case2-moderate"]
+    cs2 = camp["case2-moderate"]["controllers"]["bhosm"]
+    L += ["", "## 5. What matches, what does not", ""]
+    L += [
+        f"- BHOSM keeps R <= R0 = 0.3 m over 30-100 s in both cases with the shipped seeds "
+        f"(R_max {c1['bhosm']['R_max_m']:.3f} and {c2['bhosm']['R_max_m']:.3f} m); FLC crosses R0 "
+        f"in case 2 ({c2['flc']['time_outside_R0_s']:.1f} s outside), as in the paper.",
+        "- BHOSM beats FLC on ITAE of ey and ez in both cases; our ratios are lower (a larger "
+        "advantage) than the paper's, mostly because our FLC is weaker in z.",
+        f"- Case 1 BHOSM R_max is {c1['bhosm']['R_max_m']:.3f} m against the paper's 0.105 m: not "
+        "reached. Vertical gusts move this light receiver more than the paper's (see below).",
+        f"- Over {a.campaign_runs} turbulence seeds the paper's case-2 claim holds in "
+        f"{cs2['success_rate'] * 100:.0f} % of runs for BHOSM (Wilson 95 % "
+        f"[{cs2['wilson95'][0]:.2f}, {cs2['wilson95'][1]:.2f}]): a single run, as in the paper, "
+        "cannot show a success rate.",
+        "- ITAE of the ground-speed error is about ten times the paper's (|eVk| of a few mm/s "
+        "against its 0.02 m/s peaks read as +-4e-3 m/s in case 1): our receiver's drag reacts "
+        "more to the longitudinal gusts and the Vk observer (Gamma_Vk = 0.05, Table 1) is slow.",
+        "- With Table 1 exactly as printed (section 3) both schemes diverge on our receiver.",
+        ""]
+    L += ["## 6. Differences from the paper and their likely causes", ""]
     L += [
         "- **Receiver.** The paper's receiver (Kim 2007) is not published; we fly a Learjet 24 "
         "(Roskam's Airplane F). It is light (5.9 t) for its wing: at 200 m/s and 7010 m it cruises "
         "only 2.1 deg above its zero-lift angle, so a 1 m/s vertical gust changes its lift by "
-        "about 13 %, and bank commands are amplified by 1/(alpha - alpha_0) ~ 27 in the map from the "
-        "virtual input t to mu. Both make the docking problem harder than the paper's.",
+        "about 13 %, and bank commands are amplified by 1/(alpha - alpha_0) ~ 27 in the map from "
+        "the virtual input t to mu. Both make docking harder than on the paper's aircraft.",
         "- **Virtual input t.** We measure alpha in t from the zero-lift line, so that lift is "
-        "exactly linear in t; with the paper's alpha, the constant lift cL0 (most of the Learjet's "
+        "exactly linear in t; with the paper's alpha the constant lift cL0 (most of the Learjet's "
         "lift) would rotate with mu inside F2.",
         "- **Command derivatives.** With every inner command derivative taken from Han's TD "
-        "(h0 = 3h, the paper's Remark 1), the cascade is unstable on this aircraft at any loop "
-        "gains we tried, even after a 5 cm step in still air (section 3): the TD's lag turns the "
-        "derivatives of state-dependent commands into delayed state feedback. The shipped "
-        "scenarios use model-based derivatives (each loop error rate from its own model, "
-        "F^ + B u); TDs still filter and differentiate the drogue command.",
-        "- **Observers.** The super-twisting observers run 10 substeps per 20 ms controller step "
-        "on linearly interpolated measurements, with trapezoidal input terms, and the laws use the "
-        "mean of the last two estimates: the discrete sign otherwise chatters by 1.1 Gamma h per "
-        "step and that chatter, amplified into mu*, was the largest roll disturbance. Gamma2 is "
-        "raised from 0.008 to 0.2 because vertical gusts change F2 faster than the paper's "
-        "observer can follow on this light aircraft.",
+        "(h0 = 3h, the paper's Remark 1) the cascade is unstable on this aircraft at every loop "
+        "gain we tried, even after a 5 cm step in still air: the TD's lag turns the derivatives "
+        "of state-dependent commands into delayed state feedback. The shipped scenarios use "
+        "model-based derivatives (each loop error's rate from its own model, F^ + B u) and feed "
+        "the drogue's acceleration and jerk forward from two more TDs chained on the drogue's "
+        "velocity (r1 raised from 1 to 20 m/s^2: the drogue accelerates at 2-4 m/s^2).",
+        "- **Observers.** The super-twisting observers run 10 substeps per 20 ms step on linearly "
+        "interpolated measurements with trapezoidal input terms, the laws use the mean of the last "
+        "two estimates, and the flight-path and attitude observers have a boundary layer (linear "
+        "inside, bandwidth 40 rad/s): the discrete sign otherwise chatters by 1.1 Gamma h per step, "
+        "and that chatter, amplified into mu*, drove a 5 Hz roll limit cycle. Gamma2 is raised "
+        "from 0.008 to 0.2 because vertical gusts change F2 faster than 1.1 Gamma2 on this "
+        "aircraft. The BHOSM super-twisting constant is L = 2 (Table 1: 1).",
         "- **Eq 12.** The rotated probe arm R_I/B p_bp in the CG command is low-passed (2 s); with "
         "the instantaneous attitude every roll moves the command through the 7.5 m arm.",
         "- **Cross terms.** The back-stepping cross terms are those of a Lyapunov function with "
         "scalar weights w_(i+1) = w_i |B_i J_i|^2; the unweighted -B_i^T e_i couples e1 and e2 at "
         "Vk = 200 rad/s.",
-        "- **Flows and hose.** MIL-F-8785C intensities (larger than the paper's plotted "
-        "turbulence), a Rankine half-body bow wave, a constant-core horseshoe wake of an assumed "
-        "100 t tanker: see section 1.",
+        "- **Flows and hose.** Turbulence intensity matched to the paper's figures (section 1); a "
+        "Rankine half-body bow wave; a constant-core horseshoe wake of an assumed 100 t tanker; "
+        "our hose and drogue data (section 1).",
     ]
     out = ROOT / "docs" / "REPRODUCTION.md"
     out.write_text("\n".join(L) + "\n")
