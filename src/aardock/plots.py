@@ -99,7 +99,8 @@ def comparison_figures(runs: dict, out_dir) -> list[Path]:
     for k, (res, m) in runs.items():
         tk, wk = _window(res)
         e = res.column("e_yz")
-        ax.plot(e[wk, 0], e[wk, 1], ".", ms=1.5, color=COLORS.get(k), label=k)
+        ax.plot(e[wk, 0], e[wk, 1], ".", ms=1.5, color=COLORS.get(k), label=k,
+                zorder=3 if k == "bhosm" else 2)
         if np.isfinite(m.get("R_max_m", np.inf)):
             rr = m["R_max_m"]
             ax.plot(rr * np.cos(th), rr * np.sin(th), color=COLORS.get(k), lw=0.7,
