@@ -158,9 +158,10 @@ def main():
         f"{cs2['success_rate'] * 100:.0f} % of runs for BHOSM (Wilson 95 % "
         f"[{cs2['wilson95'][0]:.2f}, {cs2['wilson95'][1]:.2f}]): a single run, as in the paper, "
         "cannot show a success rate.",
-        "- ITAE of the ground-speed error is about ten times the paper's (|eVk| of a few mm/s "
-        "against its 0.02 m/s peaks read as +-4e-3 m/s in case 1): our receiver's drag reacts "
-        "more to the longitudinal gusts and the Vk observer (Gamma_Vk = 0.05, Table 1) is slow.",
+        f"- ITAE of the ground-speed error is {c1['bhosm']['itae_vk'] / 2.83:.0f} (case 1) and "
+        f"{c2['bhosm']['itae_vk'] / 12.51:.0f} (case 2) times the paper's for BHOSM (the paper's eVk "
+        "stays within about +-4e-3 and +-0.02 m/s): our receiver's drag reacts more to the "
+        "longitudinal gusts and the Vk observer (Gamma_Vk = 0.05, Table 1) is slow.",
         "- With Table 1 exactly as printed (section 3) both schemes diverge on our receiver.",
         ""]
     L += ["## 6. Differences from the paper and their likely causes", ""]

@@ -93,3 +93,9 @@ def test_scheduler_that_does_not_answer_is_a_clear_error_not_a_hang(short, tmp_p
         run_campaign(short, 1, ("flc",), scheduler="tcp://127.0.0.1:9", out_dir=tmp_path,
                      progress=False, scheduler_timeout_s=2.0)
     assert time.perf_counter() - t0 < 60
+
+
+def test_resuming_into_a_different_campaign_is_refused(short, tmp_path):
+    run_campaign(short, 1, ("flc",), workers=1, out_dir=tmp_path, seed=1, progress=False)
+    with pytest.raises(ValueError, match="different campaign"):
+        run_campaign(short, 1, ("flc",), workers=1, out_dir=tmp_path, seed=2, progress=False)

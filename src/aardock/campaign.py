@@ -10,6 +10,7 @@ with its reason, never a lost campaign.
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import sys
@@ -242,6 +243,14 @@ def run_campaign(scenario: str | Scenario, runs: int, controllers=("bhosm", "flc
     disp = load_dispersions(dispersions)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    manifest = json.dumps({"scenario": json.loads(base.model_dump_json()),
+                           "dispersions": json.loads(disp.model_dump_json()), "seed": seed},
+                          sort_keys=True)
+    mpath = out_dir / "campaign.json"
+    if mpath.is_file() and mpath.read_text() != manifest:
+        raise ValueError(f"{out_dir} holds a different campaign (scenario, dispersions or seed "
+                         "differ): resume only with the same command, or choose another --out")
+    mpath.write_text(manifest)
     done = read_table(out_dir)
     have = set(zip(done["controller"], done["run_id"], strict=False)) if len(done) else set()
     todo = [(k, kind) for kind in controllers for k in range(runs) if (kind, k) not in have]

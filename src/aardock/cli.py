@@ -207,7 +207,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("scenario")
     r.add_argument("--controller", default="bhosm", choices=["bhosm", "flc"])
     r.add_argument("--seed", type=int, default=None)
-    r.add_argument("--out", default=None, help="folder for the netCDF result")
+    r.add_argument("--out", default="runs", help="folder for the netCDF result (default: runs/)")
     r.add_argument("--json", action="store_true")
     r.set_defaults(func=cmd_run)
 
