@@ -152,8 +152,10 @@ def main():
         f"in case 2 ({c2['flc']['time_outside_R0_s']:.1f} s outside), as in the paper.",
         "- BHOSM beats FLC on ITAE of ey and ez in both cases; our ratios are lower (a larger "
         "advantage) than the paper's, mostly because our FLC is weaker in z.",
-        f"- Case 1 BHOSM R_max is {c1['bhosm']['R_max_m']:.3f} m against the paper's 0.105 m: not "
-        "reached. Vertical gusts move this light receiver more than the paper's (see below).",
+        (f"- Case 1 BHOSM R_max is {c1['bhosm']['R_max_m']:.3f} m, within the paper's 0.105 m."
+         if c1["bhosm"]["R_max_m"] <= 0.105 else
+         f"- Case 1 BHOSM R_max is {c1['bhosm']['R_max_m']:.3f} m against the paper's 0.105 m: not "
+         "reached. Vertical gusts move this light receiver more than the paper's (see below)."),
         f"- Over {a.campaign_runs} turbulence seeds the paper's case-2 claim holds in "
         f"{cs2['success_rate'] * 100:.0f} % of runs for BHOSM (Wilson 95 % "
         f"[{cs2['wilson95'][0]:.2f}, {cs2['wilson95'][1]:.2f}]): a single run, as in the paper, "
@@ -187,7 +189,10 @@ def main():
         "inside, bandwidth 40 rad/s): the discrete sign otherwise chatters by 1.1 Gamma h per step, "
         "and that chatter, amplified into mu*, drove a 5 Hz roll limit cycle. Gamma2 is raised "
         "from 0.008 to 0.2 because vertical gusts change F2 faster than 1.1 Gamma2 on this "
-        "aircraft. The BHOSM super-twisting constant is L = 2 (Table 1: 1).",
+        "aircraft.",
+        "- **Gains.** H3 = 4 (Table 1: 3) for a slightly faster attitude loop, and the BHOSM "
+        "super-twisting constant L = 1.5 (Table 1: 1); all other loop, observer and TD gains are "
+        "Table 1's, except Gamma2 and r1 above.",
         "- **Eq 12.** The rotated probe arm R_I/B p_bp in the CG command is low-passed (2 s); with "
         "the instantaneous attitude every roll moves the command through the 7.5 m arm.",
         "- **Cross terms.** The back-stepping cross terms are those of a Lyapunov function with "
