@@ -383,7 +383,7 @@ def build(scn: Scenario, kind: str | None = None, hose_state=None) -> Setup:
     n_steps = int(round(scn.timing.duration_s / dt))
     probe_b = np.array(data.geometry.probe_body_m)
     tr = trim_level(scn.receiver.aircraft, h_t, V_t, wind_ned_mps=fp[3:6], density_model=rho_model,
-                    ac=ac_true)
+                    ac=ac_true, ac_data=data)
     if hose_state is None:
         pod_off = drogue_target - rel[-1] - tanker0
         hpos = tanker0 + pod_off + rel
@@ -427,7 +427,7 @@ def build(scn: Scenario, kind: str | None = None, hose_state=None) -> Setup:
     # re-trim in the wind at the station (wake), then place the receiver
     w0 = station_wind(setup, x0)
     tr = trim_level(scn.receiver.aircraft, h_t, V_t, wind_ned_mps=w0, density_model=rho_model,
-                    ac=ac_true)
+                    ac=ac_true, ac_data=data)
     x0 = tr.state()
     dcm_body_to_ned(x0[6:10], C)
     x0[0:3] = place(setup.drogue_settled)
@@ -487,10 +487,9 @@ def _run_open(setup, x0, fp, n, hpos, hvel, hold_receiver):
     pts, wts, groups, samples = setup.sample_pts
     lo, hi, tau = setup.act
     u = setup.u0.copy()
-    fp_recv = fp
     run_loop(n, dt, scn.timing.hose_substeps, 1e9, scn.tanker.speed_mps, setup.tanker0,
              setup.pod_off, x, u, hpos, hvel, setup.hose_p, hose_workspace(hpos.shape[0] - 1),
-             setup.ac_true, setup.ac_ctrl, G0, setup.rho_model, fp_recv, gx0, gdx, gtable,
+             setup.ac_true, setup.ac_ctrl, G0, setup.rho_model, fp, gx0, gdx, gtable,
              setup.wake_p, setup.bow_p, pts, wts, groups, samples, setup.cp, cs,
              np.zeros(W_SIZE), lo, hi, tau, np.zeros(4), setup.station_yz, scn.tanker.speed_mps,
              setup.probe_off.copy(), 0.0, np.zeros((n + 1, 6)), not hold_receiver, log, status)
@@ -563,11 +562,10 @@ def simulate_drogue(scn: Scenario, duration_s: float | None = None) -> dict:
     duration_s = scn.timing.duration_s if duration_s is None else float(duration_s)
     if not duration_s > 0:
         raise ValueError(f"duration_s = {duration_s} must be > 0")
+    if duration_s > scn.timing.duration_s:  # the gust field must cover the longer run
+        scn = scn.with_updates(timing={"duration_s": duration_s})
     setup = build(scn)
     n = int(round(duration_s / scn.timing.dt_s))
-    if setup.gust[2].shape[0] > 2 and duration_s > scn.timing.duration_s:
-        sub = scn.with_updates(timing={"duration_s": duration_s})
-        setup = build(sub)
     hpos, hvel = setup.hose_pos.copy(), setup.hose_vel.copy()
     log, status = _run_open(setup, setup.x0, setup.fp, n, hpos, hvel, hold_receiver=True)
     rows = int(status[0])

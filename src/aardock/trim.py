@@ -92,8 +92,10 @@ def trim_level(aircraft: str = "learjet24", altitude_m: float = 7010.0, speed_mp
     wind = np.asarray(wind_ned_mps, dtype=float)
     if wind.shape != (3,) or not np.all(np.isfinite(wind)):
         raise ValueError("wind_ned_mps must be three finite numbers (north, east, down) in m/s")
+    if ac_data is None:
+        ac_data = load_aircraft(aircraft)
     if ac is None:
-        ac = aircraft_params(ac_data if ac_data is not None else load_aircraft(aircraft))
+        ac = aircraft_params(ac_data)
     rho = float(density(-altitude_m, density_model))
     work, xdot, wr = plant_workspace(), np.zeros(NX), np.zeros(3)
 
@@ -103,7 +105,7 @@ def trim_level(aircraft: str = "learjet24", altitude_m: float = 7010.0, speed_mp
         plant_rhs(x, np.array([da, de, dr, dt]), wind, wr, rho, g, ac, work, xdot)
         return np.array([xdot[3], xdot[4], xdot[5], 100 * xdot[10], 100 * xdot[11], 100 * xdot[12]])
 
-    lim = load_aircraft(aircraft).actuators if ac_data is None else ac_data.actuators
+    lim = ac_data.actuators
     de_l, da_l, dr_l = (math.radians(v) for v in (lim.elevator_limit_deg, lim.aileron_limit_deg,
                                                   lim.rudder_limit_deg))
     lo = [-math.radians(30), -math.pi, -de_l, -da_l, -dr_l, lim.throttle_min]
