@@ -123,3 +123,27 @@ def test_the_filter_needs_every_step():
     with pytest.raises(ValueError, match="navigation.filter = 'kalman' runs at every step"):
         load_scenario("case1-light").with_updates(navigation={"filter": "kalman"},
                                                   controller={"rate_hz": 25.0})
+
+
+@pytest.mark.parametrize("pos_delay_s, rel_delay_s", [(0.0, 0.0), (0.0, 0.06), (0.02, 0.0), (0.02, 0.06)])
+def test_exact_samples_give_the_truth_at_any_latency(pos_delay_s, rel_delay_s):
+    """Straight flight at 200 m/s with a crosswind drift and a drogue flying with the receiver:
+    noise-free samples, each as late as its channel's nominal latency says (zero included),
+    give the true CG and drogue positions. A zero-latency sample is compared with this step's
+    prediction; it used to meet the ring slot of HISTORY steps earlier, which put the estimate
+    128 m ahead along track and 0.64 s ahead across it."""
+    scn = _scn(ins_position={"noise": [0.0] * 3, "bias": [0.0] * 3, "bias_walk": [0.0] * 3,
+                             "delay_s": pos_delay_s, "rate_hz": None},
+               relative_navigation={"noise": [0.02] * 3, "bias": [0.0] * 3, "bias_walk": [0.0] * 3,
+                                    "noise_per_m": 0.0, "delay_s": rel_delay_s, "rate_hz": None})
+    n = 500
+    t = np.arange(n) * DT
+    vel = np.array([200.0, 1.5, -0.4])
+    cg = t[:, None] * vel + [0.0, 0.0, -7000.0]
+    drogue = cg + [12.0, 0.5, -0.3]
+    v = np.tile(vel, (n, 1))
+    meas = cg - pos_delay_s * vel            # the CG as it was when sampled
+    rel = drogue - cg                        # the drogue flies with the receiver
+    est, est_drogue, _ = _feed(scn, cg, drogue, meas, rel, v)
+    np.testing.assert_allclose(est[100:], cg[100:], atol=1e-6)
+    np.testing.assert_allclose(est_drogue[100:], drogue[100:], atol=1e-6)

@@ -153,12 +153,18 @@ def navigate(p, s, meas, out):
         # propagate the CG position with the INS velocity, then correct with a new sample
         for i in range(3):
             s.position[i] += dt * v[i]
+            # the ring holds this step's estimate before the residuals are formed, so a
+            # zero-latency sample is compared with the current prediction, not with the
+            # estimate HISTORY steps old that the slot held until the end of the step
+            s.position_history[k % HISTORY, i] = s.position[i]
         if k % p.position_hold_steps == 0:
             g = p.k_position * p.position_hold_steps * dt
             old = s.position_history[(k - p.position_delay_steps) % HISTORY]
             for i in range(3):
                 s.position[i] += g * (meas.position_ned[i] - old[i])
         _probe(s, p, probe)
+        for i in range(3):
+            s.probe_history[k % HISTORY, i] = probe[i]
         # drogue: predict one step (constant velocity, white acceleration)
         q = p.accel_psd
         q11, q12, q22 = q * dt ** 3 / 3.0, q * dt * dt / 2.0, q * dt
