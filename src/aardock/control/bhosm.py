@@ -28,6 +28,7 @@ PARAMS = dtype_of(CASCADE_PARAM_FIELDS + (
     Field("st_b", (3,), "rad/s2^0.5", "super-twisting proportional gains b = 1.5 sqrt(L)"),
     Field("cross_terms", (), "1", "1: back-stepping cross terms on (ablation switch)"),
     Field("st_boundary", (), "rad/s", "boundary layer of the super-twisting law (0: the paper's law)"),
+    Field("st_implicit", (), "1", "1: implicit discretisation of the super-twisting law"),
 ))
 STATE = CASCADE_STATE
 OUTPUT = CASCADE_OUTPUT
@@ -42,6 +43,7 @@ def build_params(scn) -> np.ndarray:
     rec[0]["st_b"] = 1.5 * math.sqrt(L)
     rec[0]["cross_terms"] = 1.0 if scn.controller.gains.cross_terms else 0.0
     rec[0]["st_boundary"] = scn.controller.gains.st_boundary_radps
+    rec[0]["st_implicit"] = 1.0 if scn.controller.gains.st_discretization == "implicit" else 0.0
     return rec
 
 
@@ -53,6 +55,37 @@ def super_twisting_terms(e, phi):
     if phi > 0.0 and abs(e) < phi:
         return e / phi ** 0.5, e / phi
     return sig(e, 0.5), sgn(e)
+
+
+@njit(cache=True)
+def implicit_super_twisting(e, z, a, b, h):
+    """One step of the implicitly discretised super-twisting law; returns (w, z_next).
+
+    Continuous law (the rate loop's error e, driven as de/dt = -w + disturbance):
+    w = b sig(e)^1/2 + z, dz/dt = a sign(e). Implicit Euler (Brogliato, Polyakov & Efimov,
+    "The implicit discretization of the super-twisting sliding-mode control algorithm", IEEE
+    TAC 65(8), 2020) evaluates both switching terms at the predicted next error of the
+    nominal loop, e+ = e - h w, with the set-valued sign zeta in Sgn(e+) and z+ = z + h a zeta:
+
+        e+ = x - h b sqrt|e+| zeta - h^2 a zeta,   x = e - h z.
+
+    If |x| <= h^2 a the solution is e+ = 0 with zeta = x / (h^2 a) in [-1, 1]; otherwise
+    zeta = sign(x) and r = sqrt|e+| solves r^2 + h b r - (|x| - h^2 a) = 0,
+    r = (sqrt(h^2 b^2 + 4 (|x| - h^2 a)) - h b) / 2. Then w = b r zeta + z+, exactly
+    (e - e+) / h. Unlike forward Euler the discrete law has no chattering of order h: once
+    the error is inside the set it stays at zero under a constant disturbance, and the sign
+    never flips from step to step (units: e rad/s, z and w rad/s^2, a rad/s^3, b rad^1/2/s^3/2).
+    """
+    x = e - h * z
+    thr = h * h * a
+    if abs(x) <= thr:
+        zeta = x / thr if thr > 0.0 else 0.0
+        r = 0.0
+    else:
+        zeta = 1.0 if x > 0.0 else -1.0
+        r = 0.5 * (math.sqrt(h * h * b * b + 4.0 * (abs(x) - thr)) - h * b)
+    z_next = z + h * a * zeta
+    return b * r * zeta + z_next, z_next
 
 
 @njit(cache=True)
@@ -72,9 +105,12 @@ def rate_law(p, s, cross, u_out):
             if p.cf_on != 0.0:
                 c4 -= (B3[0, i] * s.xi3[0] + B3[1, i] * s.xi3[1] + B3[2, i] * s.xi3[2]) / nb
         e4 = X[8 + i] - ref[8 + i]
-        root, sign = super_twisting_terms(e4, p.st_boundary)
-        w4 = p.st_b[i] * root + s.st_int[i]
-        s.st_int[i] += p.dt_s * p.st_a[i] * sign
+        if p.st_implicit != 0.0:
+            w4, s.st_int[i] = implicit_super_twisting(e4, s.st_int[i], p.st_a[i], p.st_b[i], p.dt_s)
+        else:
+            root, sign = super_twisting_terms(e4, p.st_boundary)
+            w4 = p.st_b[i] * root + s.st_int[i]
+            s.st_int[i] += p.dt_s * p.st_a[i] * sign
         v3b[i] = -s.fh[8 + i] + s.nu3_rate[i] - w4 - c4
     solve3(B4, v3b, v3)
     u_out[0], u_out[1], u_out[2] = v3[0], v3[1], v3[2]

@@ -165,6 +165,14 @@ class Gains(StrictModel):
     st_L: float = Field(1.0, gt=0, le=1000, **_F)  # a = 1.1 L, b = 1.5 sqrt(L)
     # boundary layer of BHOSM's super-twisting rate law (rad/s; 0 = the paper's exact law)
     st_boundary_radps: float = Field(0.0, ge=0, le=10, **_F)
+    # discretisation of that law: "explicit" (forward Euler, the sign at step k) or "implicit"
+    # (Brogliato, Polyakov & Efimov, IEEE TAC 2020: the sign of the predicted next error,
+    # set-valued at zero; no discretisation chattering, no boundary layer to tune). Measured
+    # in the paper's world (scripts/limit_cycle_tradeoff.py -> docs/LIMIT-CYCLE.md): it
+    # does not remove BHOSM's calm-air 2.5 Hz oscillation (aileron 8.76 -> 8.62 deg peak to
+    # peak), because that is the law's limit cycle with the loop's lag, not discretisation
+    # chattering, and case-2 success falls 69 -> 63 of 100 seeds; so "explicit" stays
+    st_discretization: Literal["explicit", "implicit"] = "explicit"
     # command-filtered back-stepping (Farrell et al. 2009) at the surfaces: the rate loop's
     # command is magnitude- and rate-limited to the servo data and the unachieved part feeds
     # the compensating signals of the rate and attitude loops (cf_gain_radps, 1/s: the decay of
@@ -190,6 +198,13 @@ class Gains(StrictModel):
     # floor of t2* = (alpha_k - alpha_0) cos mu (deg; None = no floor, the paper): a minimum
     # normal load factor, keeping mu* = atan(t1*/t2*) away from its singularity
     t2_min_deg: float | None = Field(None, ge=-30, le=30, **_F)
+
+    @model_validator(mode="after")
+    def _implicit_has_no_boundary_layer(self):
+        if self.st_discretization == "implicit" and self.st_boundary_radps > 0.0:
+            raise ValueError(f"st_boundary_radps = {self.st_boundary_radps} must be 0 with "
+                             "st_discretization = 'implicit' (the implicit law needs no boundary layer)")
+        return self
 
     @field_validator("observer_bw")
     @classmethod
