@@ -70,7 +70,8 @@ def _calm(args):
     if m["diverged"]:
         return world, label, (math.inf, math.inf, math.inf)
     t, ail = r.column("t"), r.column("u_act")[:, 0]
-    return world, label, (float(m["R_max_m"]), float(m["aileron_pp_deg"]), float(np.ptp(ail[t >= 60.0]) * 180 / math.pi))
+    steady_pp_deg = float(np.ptp(ail[t >= 60.0]) * 180 / math.pi)
+    return world, label, (float(m["R_max_m"]), float(m["aileron_pp_deg"]), steady_pp_deg)
 
 
 def _turbulent(args):
