@@ -3,7 +3,9 @@
     PYTHONPATH=src python scripts/tune_all.py [--budget 40] [--train-runs 20] [--workers 2]
 
 For each world (the paper's: tuned on `case2-moderate`; the realistic one: on
-`case2-moderate-real`) and each controller (bhosm, flc, lqr, adrc), ``aardock.tuning.tune``
+`case2-moderate-real` and `case1-light-real` together, because in the moderate case alone no
+controller docks in any training run, so the success term of the objective is flat there) and
+each controller (bhosm, flc, lqr, adrc), ``aardock.tuning.tune``
 with the same budget, training runs (campaign seed 1000) and objective writes
 ``src/aardock/data/scenarios/<scenario>-<controller>-tuned.toml``. Run it on purpose only (the
 files are reference data): the comparison in docs/REPRODUCTION.md judges these sets on
@@ -19,6 +21,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 WORLDS = {"paper": "case2-moderate", "realistic": "case2-moderate-real"}
+ALSO_TRAIN_ON = {"paper": [], "realistic": ["case1-light-real"]}
 CONTROLLERS = ("bhosm", "flc", "lqr", "adrc")
 TRAIN_SEED = 1000
 
@@ -43,11 +46,13 @@ def main():
                 out.unlink()  # regenerated on purpose
             only = f" --worlds {a.worlds}" if a.worlds != "paper,realistic" else ""
             only += f" --only {a.only}" if a.only else ""
+            also = ALSO_TRAIN_ON[world]
+            also_arg = f" --also-train-on {','.join(also)}" if also else ""
             cmd = (f"PYTHONPATH=src python scripts/tune_all.py --budget {a.budget} --train-runs "
                    f"{a.train_runs}{only} (aardock tune {scenario} --controller {c} --budget {a.budget} "
-                   f"--train-seeds {a.train_runs} --train-seed {TRAIN_SEED})")
+                   f"--train-seeds {a.train_runs} --train-seed {TRAIN_SEED}{also_arg})")
             r = tune(scenario, c, a.budget, train_runs=a.train_runs, train_seed=TRAIN_SEED,
-                     workers=a.workers, out=out, progress=False, command=cmd)
+                     workers=a.workers, out=out, progress=False, command=cmd, also_train_on=also)
             summary[f"{world}/{c}"] = {"start": r["start"], "best": r["objective"], "params": r["params"],
                                        "elapsed_s": r["elapsed_s"]}
             print(f"{world} {c}: J {r['start']['J']:.4f} -> {r['objective']['J']:.4f} (success "

@@ -82,3 +82,29 @@ def test_bad_tuning_input_is_one_line(kw, msg):
 def test_unknown_controller_is_named():
     with pytest.raises(ValueError, match="unknown controller 'nope'"):
         tune(_short(), "nope", budget=2, progress=False)
+
+
+def test_also_train_on_pools_the_runs_of_both_scenarios(tmp_path):
+    """The start trial's J over (A + B) equals objective_value of the two scenarios' start runs,
+    computed here independently with the campaign's own batch runner."""
+    from aardock.campaign import Dispersions, run_batch, settled_hose
+
+    a, b = _short(), _short().with_updates(name="tune-short-calm", flows={"turbulence": "none"})
+    r = tune(a, "flc", budget=1, train_runs=2, workers=1, progress=False, also_train_on=[b],
+             out=tmp_path / "t.toml")
+    rows = []
+    for scn in (a, b):
+        scn = scn.with_updates(controller={"kind": "flc"})
+        rows += run_batch(scn.model_dump_json(), Dispersions().model_dump_json(), 1000,
+                          [(0, "flc"), (1, "flc")], settled_hose(scn))
+    window = a.timing.duration_s - a.timing.metrics_start_s
+    assert r["start"]["J"] == pytest.approx(objective_value(rows, window, duration_s=a.timing.duration_s)["J"],
+                                            rel=1e-12)
+    assert "flown in tune-short and in tune-short-calm" in (tmp_path / "t.toml").read_text()
+
+
+def test_also_train_on_must_share_the_world_and_window():
+    with pytest.raises(ValueError, match="--also-train-on 'case1-light-real': its world is 'realistic'"):
+        tune(load_scenario("case1-light"), "flc", budget=1, progress=False, also_train_on=["case1-light-real"])
+    with pytest.raises(ValueError, match="its timing.duration_s is 24.0"):
+        tune(load_scenario("case1-light"), "flc", budget=1, progress=False, also_train_on=[_short()])

@@ -449,7 +449,8 @@ def cmd_tune(args) -> int:
 
     out = tune(args.scenario, args.controller, args.budget, train_runs=args.train_seeds,
                train_seed=args.train_seed, workers=args.workers, sampler_seed=args.sampler_seed,
-               out=args.out, progress=not args.quiet, command=args.command_line)
+               out=args.out, progress=not args.quiet, command=args.command_line,
+               also_train_on=[n for n in (args.also_train_on or "").split(",") if n])
 
     def human(o):
         b, s0 = o["objective"], o["start"]
@@ -826,6 +827,9 @@ def build_parser() -> argparse.ArgumentParser:
     tu.add_argument("--train-seeds", type=_int_type(1, 2000), default=20,
                     help="training runs per trial (runs 0..N-1 of the training campaign seed; default: 20), "
                     "e.g. --train-seeds 20")
+    tu.add_argument("--also-train-on", default=None,
+                    help="further scenarios of the same world flown with the same training runs, pooled "
+                    "into one objective (comma-separated), e.g. --also-train-on case1-light-real")
     tu.add_argument("--train-seed", type=_int_type(0, 2**31 - 1), default=1000,
                     help="campaign seed of the training runs (default: 1000; judge on another), e.g. --train-seed 7")
     tu.add_argument("--workers", type=_int_type(1, 64), default=2, help="worker processes (default: 2), "

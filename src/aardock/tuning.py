@@ -152,14 +152,35 @@ def _evaluate(pool, base: Scenario, controller: str, params: dict, train_seed: i
     return sorted(rows, key=lambda r: r["run_id"])
 
 
+def _check_training_scenarios(base: Scenario, names) -> list[Scenario]:
+    """The extra training scenarios: each must fly the same world, metrics window and duration
+    as the tuned scenario, so that one objective pools their runs."""
+    from .io.results import world_of
+
+    out = []
+    for name in names:
+        scn = load_scenario(name) if isinstance(name, (str, Path)) else name
+        for what, a, b in (("world", world_of(scn), world_of(base)),
+                           ("timing.duration_s", scn.timing.duration_s, base.timing.duration_s),
+                           ("timing.metrics_start_s", scn.timing.metrics_start_s, base.timing.metrics_start_s)):
+            if a != b:
+                raise ValueError(f"--also-train-on {scn.name!r}: its {what} is {a!r}, the tuned scenario "
+                                 f"{base.name!r} has {b!r} (the training runs must share one objective)")
+        out.append(scn)
+    return out
+
+
 def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int = 20,
          train_seed: int = 1000, workers: int = 2, sampler_seed: int = 0, out: str | Path | None = None,
-         progress: bool = True, command: str | None = None) -> dict:
+         progress: bool = True, command: str | None = None, also_train_on=()) -> dict:
     """Tune one controller's free gains by the protocol of the module docstring.
 
-    Returns {"params": best gains, "objective": J and its parts of the best trial, "start":
-    those of the starting gains, "trials": every trial's J}. ``out`` writes the tuned scenario
-    file (``.toml``). Everything is checked before the first run.
+    ``also_train_on``: further scenarios of the same world (e.g. the light-turbulence case beside
+    the moderate one, where no controller docks and the success term of J would be flat); each
+    flies the same training runs (0..train_runs-1 of train_seed) with the trial's gains, and J
+    pools every run. Returns {"params": best gains, "objective": J and its parts of the best
+    trial, "start": those of the starting gains, "trials": every trial's J}. ``out`` writes the
+    tuned scenario file (``.toml``). Everything is checked before the first run.
     """
     import optuna
 
@@ -181,9 +202,12 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
         if not out.parent.is_dir():
             raise ValueError(f"--out {str(out)!r}: folder {str(out.parent)!r} does not exist")
     check_flight_condition(base)
+    extra = _check_training_scenarios(base, also_train_on)
+    for scn in extra:
+        check_flight_condition(scn)
     space = {f"{s}.{f}": _bounds(base, s, f) for s, f in free_gains(base, controller)}
     window_s = base.timing.duration_s - base.timing.metrics_start_s
-    hose_state = settled_hose(base)
+    training = [(base, settled_hose(base))] + [(scn, settled_hose(scn)) for scn in extra]
     t0 = time.perf_counter()
     sampler = optuna.samplers.CmaEsSampler(seed=sampler_seed, warn_independent_sampling=False)
     optuna.logging.set_verbosity(optuna.logging.WARNING)
@@ -202,7 +226,8 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
                     params[k] = 0.0  # the start exactly as given (a switched-off term)
                 else:
                     params[k] = trial.suggest_float(k, lo, hi, log=True)
-            rows = _evaluate(pool, base, controller, params, train_seed, train_runs, hose_state, workers)
+            rows = [r for scn, hose_state in training
+                    for r in _evaluate(pool, scn, controller, params, train_seed, train_runs, hose_state, workers)]
             val = objective_value(rows, window_s, duration_s=base.timing.duration_s)
             parts[trial.number] = val
             if progress:
@@ -220,6 +245,7 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
     result = {"scenario": base.name, "controller": controller, "params": dict(best.params),
               "objective": parts[best.number], "start": parts[0], "budget": budget,
               "train_seed": train_seed, "train_runs": train_runs, "sampler_seed": sampler_seed,
+              "also_train_on": [scn.name for scn in extra],
               "trials": [parts[i]["J"] for i in sorted(parts)], "elapsed_s": time.perf_counter() - t0}
     if out is not None:
         out.write_text(tuned_scenario_toml(base, result, command))
@@ -237,7 +263,9 @@ def tuned_scenario_toml(base: Scenario, result: dict, command: str | None) -> st
         f"# Tuned gains of {c} for {base.name} by the fair tuning protocol (aardock.tuning).",
         f"# Command: {command or 'aardock.tuning.tune(...)'}",
         f"# Budget {result['budget']} trials, Optuna CMA-ES (sampler seed {result['sampler_seed']}); "
-        f"training runs 0..{result['train_runs'] - 1} of campaign seed {result['train_seed']}.",
+        f"training runs 0..{result['train_runs'] - 1} of campaign seed {result['train_seed']}"
+        + (f", flown in {base.name} and in {', '.join(result['also_train_on'])}." if result.get("also_train_on")
+           else "."),
         f"# Objective J = (1 - S) + {W_RMAX} median(min(R_max, {R_CAP_M} m))/R0 + {W_ACTIVITY} "
         "mean surface rate (rad/s) + mean fraction of the run lost to divergence.",
         f"# Start: J = {s['J']:.4f} (S = {s['success_rate']:.3f}); tuned: J = {o['J']:.4f} "
