@@ -47,7 +47,8 @@ def test_objective_matches_its_definition():
     median_rmax = 0.5  # 0.1, 0.5 and the diverged run's cap of 3 m
     rate = (7 / 70 + 14 / 70 + 70 / 70) / 3
     lost = (0 + 0 + 0.4) / 3  # the third run lost its last 40 of 100 s
-    assert v["J"] == pytest.approx((1 - S) + 0.1 * median_rmax / 0.3 + 0.1 * rate + lost)
+    diverged = 1 / 3
+    assert v["J"] == pytest.approx((1 - S) + 0.1 * median_rmax / 0.3 + 0.1 * rate + diverged + lost)
     assert v["success_rate"] == pytest.approx(S)
 
 

@@ -815,7 +815,8 @@ def build_parser() -> argparse.ArgumentParser:
               "Tune one controller's free gains by the project's fair protocol (aardock.tuning): the same "
               "free-gain ranges (x1/4 to x4 of the scenario's values, log scale), the same optimiser "
               "(Optuna CMA-ES, seeded), the same budget and objective (failure rate + 0.1 median R_max/R0 + "
-              "0.1 mean surface rate) on training runs of a campaign seed; writes a scenario file that "
+              "0.1 mean surface rate + divergence rate + fraction of the run lost to divergence) on training "
+              "runs of a campaign seed; writes a scenario file that "
               "inherits SCENARIO with the tuned gains. Judge it with a campaign of another --seed.",
               ["aardock tune case1-light-real --controller lqr --budget 60 --train-seeds 20 --out lqr.toml",
                "aardock tune case1-light --controller bhosm --budget 10 --train-seeds 8 --train-seed 7 "

@@ -16,14 +16,17 @@ Procedure (the same for every controller, in code so that nobody tunes one by ha
 4. **Objective** on the training runs (campaign seed ``train_seed``, runs 0..n-1: turbulence
    seeds drawn exactly as a campaign draws them), to be minimised:
 
-       J = (1 - S) + 0.1 median(min(R_max, 3 m)) / R0 + 0.1 mean(TV_a + TV_e) / T + mean(lost)
+       J = (1 - S) + 0.1 median(min(R_max, 3 m)) / R0 + 0.1 mean(TV_a + TV_e) / T + D + mean(lost)
 
    with S the success rate (R <= R0 over the metrics window, no divergence), R_max per run,
    TV_a, TV_e the total variation of the applied aileron and elevator over the window of
    length T (rad; so the third term is a mean surface rate in rad/s, the control-activity
-   penalty) and lost the fraction of the run a divergence cut off (0 for a run that did not
-   diverge), which tells "diverged at 5 s" from "diverged at 90 s" where every trial diverges.
-   A run that diverges counts R_max = 3 m and the activity it had.
+   penalty), D the fraction of runs that diverged and lost the fraction of the run a divergence
+   cut off (0 for a run that did not diverge), which tells "diverged at 5 s" from "diverged at
+   90 s" where every trial diverges. A run that diverges counts R_max = 3 m and the activity it
+   had. D makes a diverged run cost twice a missed one: without it, pooled training on the two
+   realistic cases picked an LQR set that docked more often in the moderate case but diverged
+   in 101 of 500 held-out light-turbulence runs (the previous set: none).
 5. **Judging** happens elsewhere, on a campaign with another campaign seed (held-out seeds);
    ``disjoint_seeds`` checks that no turbulence seed of it was used in training.
 
@@ -122,9 +125,12 @@ def objective_value(rows: list[dict], window_s: float, R0: float = 0.3, duration
     act = [a if math.isfinite(a) else 0.0 for a in act]
     lost = [0.0 if not r["diverged"] else
             max(0.0, 1.0 - float(r.get("divergence_time_s") or 0.0) / duration_s) for r in rows]
-    J = (1.0 - S) + W_RMAX * float(np.median(rmax)) / R0 + W_ACTIVITY * float(np.mean(act)) + float(np.mean(lost))
+    D = float(np.mean([bool(r["diverged"]) for r in rows]))
+    J = ((1.0 - S) + W_RMAX * float(np.median(rmax)) / R0 + W_ACTIVITY * float(np.mean(act)) + D
+         + float(np.mean(lost)))
     return {"J": J, "success_rate": S, "R_max_median_m": float(np.median(rmax)),
-            "mean_surface_rate_radps": float(np.mean(act)), "lost_fraction": float(np.mean(lost))}
+            "mean_surface_rate_radps": float(np.mean(act)), "diverged_fraction": D,
+            "lost_fraction": float(np.mean(lost))}
 
 
 def _updates(params: dict) -> dict:
@@ -267,7 +273,7 @@ def tuned_scenario_toml(base: Scenario, result: dict, command: str | None) -> st
         + (f", flown in {base.name} and in {', '.join(result['also_train_on'])}." if result.get("also_train_on")
            else "."),
         f"# Objective J = (1 - S) + {W_RMAX} median(min(R_max, {R_CAP_M} m))/R0 + {W_ACTIVITY} "
-        "mean surface rate (rad/s) + mean fraction of the run lost to divergence.",
+        "mean surface rate (rad/s) + fraction of runs diverged + mean fraction of the run lost to divergence.",
         f"# Start: J = {s['J']:.4f} (S = {s['success_rate']:.3f}); tuned: J = {o['J']:.4f} "
         f"(S = {o['success_rate']:.3f}, median R_max {o['R_max_median_m']:.3f} m) on the training runs.",
         "# Judge it on held-out seeds: a campaign with another --seed.",
