@@ -463,7 +463,7 @@ def _loop_for(spec):
     if not _UNCACHED:
         from numba import njit
 
-        _UNCACHED["loop"] = njit(cache=False)(run_loop.py_func)
+        _UNCACHED["loop"] = njit(cache=False, nogil=True)(run_loop.py_func)
         _UNCACHED["init"] = njit(cache=False)(init_controller.py_func)
     return _UNCACHED["loop"], _UNCACHED["init"]
 

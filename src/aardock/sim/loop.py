@@ -48,7 +48,7 @@ def init_controller(cp, cs, meas, u0, rho, g, ac_model):
     controller_init(cp[0], cs[0], meas[0], u0, rho, g, ac_model)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)  # a multi-threaded Dask worker runs its runs at once
 def run_loop(w, n_steps, control_on, ac_model, cp, cstate, cout, sp, ring, noise, meas, x, u_act,
              hpos, hvel, log, status, sat_time, om, dstate, attempts):
     """Advance the docking system n_steps steps of w.dt_s, logging n_steps + 1 rows.
