@@ -68,10 +68,16 @@ def _calm(args):
     r = simulate(scn, "bhosm")
     m = metrics_of(r)
     if m["diverged"]:
-        return world, label, (math.inf, math.inf, math.inf)
+        return world, label, (math.inf, math.inf, math.inf, math.nan)
     t, ail = r.column("t"), r.column("u_act")[:, 0]
-    steady_pp_deg = float(np.ptp(ail[t >= 60.0]) * 180 / math.pi)
-    return world, label, (float(m["R_max_m"]), float(m["aileron_pp_deg"]), steady_pp_deg)
+    steady = ail[t >= 60.0]
+    steady_pp_deg = float(np.ptp(steady) * 180 / math.pi)
+    # the strongest line of the steady aileron's spectrum (Hann window, mean removed), above 0.1 Hz
+    f = np.fft.rfftfreq(len(steady), float(t[1] - t[0]))
+    amp = np.abs(np.fft.rfft((steady - steady.mean()) * np.hanning(len(steady))))
+    band = f > 0.1
+    peak_hz = float(f[band][np.argmax(amp[band])])
+    return world, label, (float(m["R_max_m"]), float(m["aileron_pp_deg"]), steady_pp_deg, peak_hz)
 
 
 def _turbulent(args):
@@ -85,6 +91,16 @@ def _turbulent(args):
         m = metrics_of(simulate(scn.with_updates(flows={"seed": SEED0 + i}), "bhosm", log=False))
         R.append(float(m["R_max_m"]) if not m["diverged"] else math.inf)
     return world, label, np.array(R)
+
+
+def mcnemar_p(ref_ok: np.ndarray, var_ok: np.ndarray) -> tuple[int, int, float]:
+    """Exact McNemar test of two paired success vectors: (seeds only the variant docks, seeds only
+    the reference docks, two-sided p) from the binomial test of the discordant pairs."""
+    from scipy.stats import binomtest
+
+    gained, lost = int(np.sum(var_ok & ~ref_ok)), int(np.sum(ref_ok & ~var_ok))
+    p = 1.0 if gained + lost == 0 else float(binomtest(min(gained, lost), gained + lost, 0.5).pvalue)
+    return gained, lost, p
 
 
 def main():
@@ -105,22 +121,30 @@ def main():
              "Generated; do not edit by hand. Each row changes only BHOSM's super-twisting rate law; "
              "the module docstring of the script says why and how. Calm air: one run, aileron peak to "
              "peak over the metrics window (30-100 s, including the move onto the drogue at 30 s) and "
-             f"over 60-100 s. Turbulence: seeds {SEED0}..{SEED0 + a.seeds - 1}, success R <= {R0} m "
-             "over the metrics window and no divergence (Wilson 95 %); a diverged run counts as "
-             "infinite R_max.", ""]
+             f"over 60-100 s, with the strongest line of the 60-100 s aileron spectrum. Turbulence: seeds "
+             f"{SEED0}..{SEED0 + a.seeds - 1}, success R <= {R0} m over the metrics window and no "
+             "divergence (Wilson 95 %); a diverged run counts as infinite R_max. Paired against the "
+             "shipped law on the same seeds: seeds only the variant docks / only the shipped law docks, "
+             "exact McNemar p (no correction for the five comparisons per world).", ""]
     for world, calm_name, turb_name, tuned in WORLDS:
         src = f"the controller section of `{tuned}`" if tuned else "the shipped gains"
         lines += [f"## The {world} world ({calm_name} calm, {turb_name} turbulent; {src})", "",
                   "| rate law | calm aileron p-p 30-100 s (deg) | calm aileron p-p 60-100 s (deg) | "
-                  f"{turb_name} success | median R_max (m) | diverged |",
-                  "|---|---|---|---|---|---|"]
+                  f"calm aileron line (Hz) | {turb_name} success | paired vs shipped (gained / lost, p) | "
+                  "median R_max (m) | diverged |",
+                  "|---|---|---|---|---|---|---|---|"]
+        ref_ok = turb[(world, VARIANTS[0][0])] <= R0
         for lab, _ in VARIANTS:
-            _, pp, pp60 = calm[(world, lab)]
+            _, pp, pp60, peak = calm[(world, lab)]
             R = turb[(world, lab)]
             ok = int(np.sum(R <= R0))
             lo, hi = wilson_interval(ok, len(R))
-            lines.append(f"| {lab} | {pp:.2f} | {pp60:.3f} | {ok}/{len(R)} [{lo:.2f}, {hi:.2f}] | "
-                         f"{np.median(R):.3f} | {int(np.sum(~np.isfinite(R)))} |")
+            paired = "-"
+            if lab != VARIANTS[0][0]:
+                gained, lost, p = mcnemar_p(ref_ok, R <= R0)
+                paired = f"{gained} / {lost}, p {p:.2g}"
+            lines.append(f"| {lab} | {pp:.2f} | {pp60:.3f} | {peak:.2f} | {ok}/{len(R)} [{lo:.2f}, {hi:.2f}] | "
+                         f"{paired} | {np.median(R):.3f} | {int(np.sum(~np.isfinite(R)))} |")
         lines.append("")
     n = len(calm_jobs) + len(turb_jobs) * a.seeds
     lines += [f"{n} runs in {time.perf_counter() - t0:.0f} s on {a.workers} processes.", ""]

@@ -1,7 +1,7 @@
 """The implicitly discretised super-twisting law (control.bhosm.implicit_super_twisting), checked
-against an independent root solve of its defining equation and against the property that makes
-it worth having: on de/dt = -w + d with a constant disturbance it reaches e = 0 exactly and stays,
-while forward Euler keeps chattering."""
+against an independent root solve of its defining equation, against its steady state on
+de/dt = -w + d with a constant disturbance (w = d without chattering, error exactly h d, where
+forward Euler's control keeps chattering), and wired into BHOSM's rate loop."""
 
 from __future__ import annotations
 
@@ -59,16 +59,32 @@ def _loop(implicit, d=0.3, L=1.5, steps=400):
     return np.array(es), np.array(ws)
 
 
-def test_implicit_law_converges_exactly_where_forward_euler_chatters():
-    e_imp, w_imp = _loop(True)
-    e_exp, w_exp = _loop(False)
+@pytest.mark.parametrize("d", [0.3, -2.0])
+def test_implicit_law_settles_without_chattering_with_an_error_h_d(d):
+    e_imp, w_imp = _loop(True, d=d)
+    e_exp, w_exp = _loop(False, d=d)
     tail = slice(300, None)
-    # the implicit loop nulls the error up to the disturbance's unpredicted step, h d, and its
-    # control settles on d; forward Euler keeps a discrete sign chattering of order h a
+    # the implicit control settles on d exactly and stays there; the error the prediction
+    # cannot see is the disturbance's step, h d (after the update e = e+ + h d with e+ = 0)
     assert np.max(np.abs(np.diff(w_imp[tail]))) < 1e-12
-    assert np.max(np.abs(w_imp[tail] - 0.3)) < 1e-12
-    assert np.max(np.abs(e_imp[tail])) <= H * 0.3 + 1e-12
+    assert np.max(np.abs(w_imp[tail] - d)) < 1e-12
+    np.testing.assert_allclose(e_imp[tail], H * d, rtol=1e-9)
+    # forward Euler: a discrete sign chattering of order h a in the control, a smaller error
     assert np.max(np.abs(np.diff(w_exp[tail]))) > 1e-2
+    assert np.max(np.abs(e_exp[tail])) < abs(H * d)
+
+
+def test_bhosm_flies_the_implicit_law_when_asked(short_light):
+    """The option reaches the compiled rate loop: the same run with the implicit law differs from
+    the explicit one and still tracks (paper's world, 6 s)."""
+    from aardock.io.results import metrics_of
+    from aardock.sim import simulate
+
+    explicit = metrics_of(simulate(short_light, "bhosm", log=False))
+    implicit = metrics_of(simulate(short_light.with_updates(
+        controller={"gains": {"st_discretization": "implicit"}}), "bhosm", log=False))
+    assert not implicit["diverged"] and implicit["R_max_m"] < 0.3
+    assert implicit["R_max_m"] != explicit["R_max_m"]
 
 
 def test_implicit_law_and_a_boundary_layer_are_exclusive():

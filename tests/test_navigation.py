@@ -130,8 +130,9 @@ def test_exact_samples_give_the_truth_at_any_latency(pos_delay_s, rel_delay_s):
     """Straight flight at 200 m/s with a crosswind drift and a drogue flying with the receiver:
     noise-free samples, each as late as its channel's nominal latency says (zero included),
     give the true CG and drogue positions. A zero-latency sample is compared with this step's
-    prediction; it used to meet the ring slot of HISTORY steps earlier, which put the estimate
-    128 m ahead along track and 0.64 s ahead across it."""
+    prediction; it used to meet the ring slot of HISTORY steps earlier, which put the CG
+    estimate 128 m ahead along track and the drogue estimate (and the drogue-relative vector the
+    controllers use) 128 m behind, with 0.64 s of the receiver's motion across the track."""
     scn = _scn(ins_position={"noise": [0.0] * 3, "bias": [0.0] * 3, "bias_walk": [0.0] * 3,
                              "delay_s": pos_delay_s, "rate_hz": None},
                relative_navigation={"noise": [0.02] * 3, "bias": [0.0] * 3, "bias_walk": [0.0] * 3,

@@ -184,3 +184,35 @@ def test_attitude_error_tilts_the_body_velocity_but_not_the_ned_velocity():
     np.testing.assert_allclose(C_meas @ meas[0]["velocity_body"], v_ned, atol=1e-11)
     side = np.linalg.norm(meas[0]["velocity_body"] - x[3:6])
     assert side == pytest.approx(psi_err * np.linalg.norm(x[3:6]), rel=0.05)
+
+
+def test_late_ned_velocity_resolved_with_the_latest_attitude_is_the_current_body_velocity():
+    """Why the body-axis velocity combines the latest NED velocity with the latest attitude: a
+    receiver pitching at 0.2 rad/s in straight flight (constant NED velocity), the INS velocity
+    40 ms late at 25 Hz. Resolved with the current attitude, the late NED velocity gives the
+    current body velocity exactly (the velocity has not turned); resolved with the attitude of
+    its own epoch it would lag the body's rotation by up to 60 ms, V q 0.06 = 2.4 m/s here."""
+    from aardock.receiver.frames import dcm_body_to_ned, quat_from_euler
+
+    scn = _scn(ins_velocity={"delay_s": 0.04, "rate_hz": 25.0})
+    dt = scn.timing.dt_s
+    sp = sensor_params(scn, dt)
+    noise = sensor_noise(sp, 1, scn.flows.seed)
+    ring = np.zeros((int(sp[0]["delay_steps"].max()) + 1, N_TRUTH))
+    meas = np.zeros(1, MEASUREMENT)
+    v_ned = np.array([200.0, 3.0, -1.0])
+    x, C = np.zeros(13), np.zeros((3, 3))
+    quats, worst_epoch = [], 0.0
+    for k in range(60):
+        quat_from_euler(0.02, 0.03 + 0.2 * k * dt, 0.1, x[6:10])
+        dcm_body_to_ned(x[6:10], C)
+        x[3:6] = C.T @ v_ned
+        quats.append(x[6:10].copy())
+        store_truth(sp[0], ring, k, x, 200.0, 0.04, 0.0, np.zeros(3))
+        sense(sp[0], ring, k, k * dt, noise, meas[0])
+        if k >= 5:
+            np.testing.assert_allclose(meas[0]["velocity_body"], x[3:6], atol=1e-9)
+            epoch = k - k % 2 - 2  # the held sample's epoch: refreshed every 2 steps, 2 steps late
+            dcm_body_to_ned(quats[epoch], C)
+            worst_epoch = max(worst_epoch, float(np.linalg.norm(C.T @ v_ned - x[3:6])))
+    assert worst_epoch > 1.5

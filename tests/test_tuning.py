@@ -86,26 +86,56 @@ def test_unknown_controller_is_named():
 
 
 def test_also_train_on_pools_the_runs_of_both_scenarios(tmp_path):
-    """The start trial's J over (A + B) equals objective_value of the two scenarios' start runs,
-    computed here independently with the campaign's own batch runner."""
+    """Each trial's J over (A + B) equals objective_value of both scenarios flown with that
+    trial's gains (trial 1: gains CMA-ES proposed, not the scenarios' own), computed here with the
+    campaign's batch runner on scenarios built by hand."""
     from aardock.campaign import Dispersions, run_batch, settled_hose
+    from aardock.tuning import _updates
 
     a, b = _short(), _short().with_updates(name="tune-short-calm", flows={"turbulence": "none"})
-    r = tune(a, "flc", budget=1, train_runs=2, workers=1, progress=False, also_train_on=[b],
+    r = tune(a, "flc", budget=2, train_runs=2, workers=1, progress=False, also_train_on=[b],
              out=tmp_path / "t.toml")
-    rows = []
-    for scn in (a, b):
-        scn = scn.with_updates(controller={"kind": "flc"})
-        rows += run_batch(scn.model_dump_json(), Dispersions().model_dump_json(), 1000,
-                          [(0, "flc"), (1, "flc")], settled_hose(scn))
     window = a.timing.duration_s - a.timing.metrics_start_s
-    assert r["start"]["J"] == pytest.approx(objective_value(rows, window, duration_s=a.timing.duration_s)["J"],
-                                            rel=1e-12)
+    for trial in (0, 1):
+        rows = []
+        for scn in (a, b):
+            scn = scn.with_updates(controller={"kind": "flc", **_updates(r["trial_params"][trial])})
+            rows += run_batch(scn.model_dump_json(), Dispersions().model_dump_json(), 1000,
+                              [(0, "flc"), (1, "flc")], settled_hose(scn))
+        J = objective_value(rows, window, duration_s=a.timing.duration_s)["J"]
+        assert r["trials"][trial] == pytest.approx(J, rel=1e-12), trial
+    assert r["trial_params"][1] != r["trial_params"][0]
     assert "flown in tune-short and in tune-short-calm" in (tmp_path / "t.toml").read_text()
 
 
-def test_also_train_on_must_share_the_world_and_window():
-    with pytest.raises(ValueError, match="--also-train-on 'case1-light-real': its world is 'realistic'"):
-        tune(load_scenario("case1-light"), "flc", budget=1, progress=False, also_train_on=["case1-light-real"])
-    with pytest.raises(ValueError, match="its timing.duration_s is 24.0"):
-        tune(load_scenario("case1-light"), "flc", budget=1, progress=False, also_train_on=[_short()])
+@pytest.mark.parametrize("also, msg", [
+    (["case1-light-real"], "--also-train-on 'case1-light-real': its world is 'realistic'"),
+    (["nosuch"], "--also-train-on 'nosuch': unknown scenario 'nosuch'"),
+    (["case1-light-mil", " "], "--also-train-on: an empty scenario name"),
+    (["case1-light"], "--also-train-on 'case1-light': named twice or the tuned scenario itself"),
+    (["case2-moderate-lqr-tuned"], "--also-train-on 'case2-moderate-lqr-tuned': its controller section differs"),
+])
+def test_also_train_on_is_checked_before_any_run(also, msg):
+    with pytest.raises(ValueError, match=msg.replace("(", r"\(")):
+        tune(load_scenario("case1-light"), "flc", budget=1, progress=False, also_train_on=also)
+
+
+def test_also_train_on_must_share_the_timing():
+    with pytest.raises(ValueError, match="--also-train-on 'tune-short': its timing differs"):
+        tune(load_scenario("case1-light"), "flc", budget=1, progress=False, also_train_on=_short())
+
+
+def test_an_implicit_bhosm_has_no_boundary_layer_to_tune():
+    scn = load_scenario("case1-light").with_updates(controller={"gains": {"st_discretization": "implicit"}})
+    assert ("gains", "st_boundary_radps") not in free_gains(scn, "bhosm")
+    assert ("gains", "st_L") in free_gains(scn, "bhosm")
+
+
+def test_a_failed_run_is_charged_as_a_divergence_of_the_whole_run():
+    ok = dict(diverged=False, status="completed", time_outside_R0_s=0.0, R_max_m=0.1, tv_aileron=0.0,
+              tv_elevator=0.0)
+    failed = dict(diverged=False, status="failed", time_outside_R0_s=math.nan, R_max_m=math.nan,
+                  tv_aileron=math.nan, tv_elevator=math.nan)
+    v = objective_value([ok, failed], window_s=70.0, duration_s=100.0)
+    assert v["diverged_fraction"] == 0.5 and v["lost_fraction"] == 0.5
+    assert v["J"] == pytest.approx(0.5 + 0.1 * (0.1 + 3.0) / 2 / 0.3 + 0.5 + 0.5)

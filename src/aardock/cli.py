@@ -450,7 +450,7 @@ def cmd_tune(args) -> int:
     out = tune(args.scenario, args.controller, args.budget, train_runs=args.train_seeds,
                train_seed=args.train_seed, workers=args.workers, sampler_seed=args.sampler_seed,
                out=args.out, progress=not args.quiet, command=args.command_line,
-               also_train_on=[n for n in (args.also_train_on or "").split(",") if n])
+               also_train_on=args.also_train_on.split(",") if args.also_train_on is not None else ())
 
     def human(o):
         b, s0 = o["objective"], o["start"]
@@ -815,7 +815,7 @@ def build_parser() -> argparse.ArgumentParser:
               "Tune one controller's free gains by the project's fair protocol (aardock.tuning): the same "
               "free-gain ranges (x1/4 to x4 of the scenario's values, log scale), the same optimiser "
               "(Optuna CMA-ES, seeded), the same budget and objective (failure rate + 0.1 median R_max/R0 + "
-              "0.1 mean surface rate + divergence rate + fraction of the run lost to divergence) on training "
+              "0.1 mean surface rate + fraction of runs diverged + mean fraction of the run lost) on training "
               "runs of a campaign seed; writes a scenario file that "
               "inherits SCENARIO with the tuned gains. Judge it with a campaign of another --seed.",
               ["aardock tune case1-light-real --controller lqr --budget 60 --train-seeds 20 --out lqr.toml",

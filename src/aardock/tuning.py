@@ -24,9 +24,11 @@ Procedure (the same for every controller, in code so that nobody tunes one by ha
    penalty), D the fraction of runs that diverged and lost the fraction of the run a divergence
    cut off (0 for a run that did not diverge), which tells "diverged at 5 s" from "diverged at
    90 s" where every trial diverges. A run that diverges counts R_max = 3 m and the activity it
-   had. D makes a diverged run cost twice a missed one: without it, pooled training on the two
-   realistic cases picked an LQR set that docked more often in the moderate case but diverged
-   in 101 of 500 held-out light-turbulence runs (the previous set: none).
+   had; a run that failed (an exception) counts as diverged over the whole run. With D a
+   diverged run costs 2 + lost (and the 3 m cap in the median) against 1 for a miss: without it,
+   pooled training on the two realistic cases picked an LQR set that docked more often in the
+   moderate case but diverged in 101 of 500 held-out light-turbulence runs (the previous set:
+   none).
 5. **Judging** happens elsewhere, on a campaign with another campaign seed (held-out seeds);
    ``disjoint_seeds`` checks that no turbulence seed of it was used in training.
 
@@ -58,8 +60,11 @@ FREE_GAINS = {"bhosm": _CASCADE + [("gains", "st_L"), ("gains", "st_boundary_rad
 
 
 def free_gains(scn: Scenario, controller: str) -> list[tuple[str, str]]:
-    """The (section, field) pairs a tuner may change for this controller (module docstring)."""
+    """The (section, field) pairs a tuner may change for this controller (module docstring).
+    BHOSM with the implicit super-twisting law has no boundary layer to tune (it must stay 0)."""
     if controller in FREE_GAINS:
+        if controller == "bhosm" and scn.controller.gains.st_discretization == "implicit":
+            return [k for k in FREE_GAINS[controller] if k != ("gains", "st_boundary_radps")]
         return FREE_GAINS[controller]
     section = getattr(scn.controller, controller, None)
     if section is None or not type(section).model_fields:
@@ -118,14 +123,17 @@ def objective_value(rows: list[dict], window_s: float, R0: float = 0.3, duration
     if not rows:
         raise ValueError("no training runs")
     ok = [(not r["diverged"]) and r["status"] == "completed" and r["time_outside_R0_s"] == 0 for r in rows]
+    # a failed run (an exception, not an outcome) is charged as a divergence of the whole run
+    failed = [r["status"] == "failed" for r in rows]
     S = float(np.mean(ok))
     rmax = [R_CAP_M if (r["diverged"] or not math.isfinite(r["R_max_m"])) else min(r["R_max_m"], R_CAP_M)
             for r in rows]
     act = [((r.get("tv_aileron") or 0.0) + (r.get("tv_elevator") or 0.0)) / window_s for r in rows]
     act = [a if math.isfinite(a) else 0.0 for a in act]
-    lost = [0.0 if not r["diverged"] else
-            max(0.0, 1.0 - float(r.get("divergence_time_s") or 0.0) / duration_s) for r in rows]
-    D = float(np.mean([bool(r["diverged"]) for r in rows]))
+    lost = [1.0 if f else 0.0 if not r["diverged"] else
+            max(0.0, 1.0 - float(r.get("divergence_time_s") or 0.0) / duration_s)
+            for r, f in zip(rows, failed, strict=True)]
+    D = float(np.mean([bool(r["diverged"]) or f for r, f in zip(rows, failed, strict=True)]))
     J = ((1.0 - S) + W_RMAX * float(np.median(rmax)) / R0 + W_ACTIVITY * float(np.mean(act)) + D
          + float(np.mean(lost)))
     return {"J": J, "success_rate": S, "R_max_median_m": float(np.median(rmax)),
@@ -159,19 +167,37 @@ def _evaluate(pool, base: Scenario, controller: str, params: dict, train_seed: i
 
 
 def _check_training_scenarios(base: Scenario, names) -> list[Scenario]:
-    """The extra training scenarios: each must fly the same world, metrics window and duration
-    as the tuned scenario, so that one objective pools their runs."""
+    """The extra training scenarios: each must fly the same world, timing and controller as the
+    tuned scenario (only the flows, hose and the like may differ), so that one objective pools
+    their runs and the gains written out are the gains that flew; each is named once and is not
+    the tuned scenario itself."""
     from .io.results import world_of
 
-    out = []
+    if isinstance(names, (str, Path, Scenario)):
+        names = [names]
+    out, seen = [], {base.name}
     for name in names:
-        scn = load_scenario(name) if isinstance(name, (str, Path)) else name
+        if isinstance(name, str):
+            name = name.strip()
+            if not name:
+                raise ValueError("--also-train-on: an empty scenario name (write names separated by commas, "
+                                 "e.g. --also-train-on case1-light-real)")
+        try:
+            scn = load_scenario(name) if isinstance(name, (str, Path)) else name
+        except ValueError as exc:
+            raise ValueError(f"--also-train-on {str(name)!r}: {exc}") from None
+        if scn.name in seen:
+            raise ValueError(f"--also-train-on {scn.name!r}: named twice or the tuned scenario itself "
+                             "(its runs would count twice)")
+        seen.add(scn.name)
         for what, a, b in (("world", world_of(scn), world_of(base)),
-                           ("timing.duration_s", scn.timing.duration_s, base.timing.duration_s),
-                           ("timing.metrics_start_s", scn.timing.metrics_start_s, base.timing.metrics_start_s)):
+                           ("timing", scn.timing, base.timing),
+                           ("controller section", scn.controller, base.controller)):
             if a != b:
-                raise ValueError(f"--also-train-on {scn.name!r}: its {what} is {a!r}, the tuned scenario "
-                                 f"{base.name!r} has {b!r} (the training runs must share one objective)")
+                shown = (f"{a!r}, the tuned scenario {base.name!r} has {b!r}" if what == "world" else
+                         f"differs from that of the tuned scenario {base.name!r}")
+                raise ValueError(f"--also-train-on {scn.name!r}: its {what} {'is ' if what == 'world' else ''}"
+                                 f"{shown} (the training runs must share one objective and one controller)")
         out.append(scn)
     return out
 
@@ -185,7 +211,8 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
     the moderate one, where no controller docks and the success term of J would be flat); each
     flies the same training runs (0..train_runs-1 of train_seed) with the trial's gains, and J
     pools every run. Returns {"params": best gains, "objective": J and its parts of the best
-    trial, "start": those of the starting gains, "trials": every trial's J}. ``out`` writes the
+    trial, "start": those of the starting gains, "trials": every trial's J, "trial_params": every
+    trial's gains}. ``out`` writes the
     tuned scenario file (``.toml``). Everything is checked before the first run.
     """
     import optuna
@@ -221,6 +248,7 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
     # trial 0 is the starting scenario itself (a gain at 0, a term switched off, stays 0 there)
     study.enqueue_trial({k: v[0] for k, v in space.items() if v[0] != 0.0 or _is_int(base, k)})
     parts: dict[int, dict] = {}
+    trial_params: dict[int, dict] = {}
     pool = ProcessPoolExecutor(workers) if workers > 1 else None
     try:
         def objective(trial):
@@ -236,6 +264,7 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
                     for r in _evaluate(pool, scn, controller, params, train_seed, train_runs, hose_state, workers)]
             val = objective_value(rows, window_s, duration_s=base.timing.duration_s)
             parts[trial.number] = val
+            trial_params[trial.number] = dict(params)
             if progress:
                 best = min(p["J"] for p in parts.values())
                 print(f"trial {trial.number + 1}/{budget}: J = {val['J']:.4f} (success "
@@ -252,7 +281,8 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
               "objective": parts[best.number], "start": parts[0], "budget": budget,
               "train_seed": train_seed, "train_runs": train_runs, "sampler_seed": sampler_seed,
               "also_train_on": [scn.name for scn in extra],
-              "trials": [parts[i]["J"] for i in sorted(parts)], "elapsed_s": time.perf_counter() - t0}
+              "trials": [parts[i]["J"] for i in sorted(parts)],
+              "trial_params": [trial_params[i] for i in sorted(trial_params)], "elapsed_s": time.perf_counter() - t0}
     if out is not None:
         out.write_text(tuned_scenario_toml(base, result, command))
         result["out"] = str(out)

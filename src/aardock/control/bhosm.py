@@ -25,7 +25,7 @@ from .smc import sgn, sig
 NAME = "bhosm"
 PARAMS = dtype_of(CASCADE_PARAM_FIELDS + (
     Field("st_a", (3,), "rad/s3", "super-twisting integral gains a = 1.1 L"),
-    Field("st_b", (3,), "rad/s2^0.5", "super-twisting proportional gains b = 1.5 sqrt(L)"),
+    Field("st_b", (3,), "rad^0.5/s^1.5", "super-twisting proportional gains b = 1.5 sqrt(L)"),
     Field("cross_terms", (), "1", "1: back-stepping cross terms on (ablation switch)"),
     Field("st_boundary", (), "rad/s", "boundary layer of the super-twisting law (0: the paper's law)"),
     Field("st_implicit", (), "1", "1: implicit discretisation of the super-twisting law"),
@@ -71,10 +71,15 @@ def implicit_super_twisting(e, z, a, b, h):
 
     If |x| <= h^2 a the solution is e+ = 0 with zeta = x / (h^2 a) in [-1, 1]; otherwise
     zeta = sign(x) and r = sqrt|e+| solves r^2 + h b r - (|x| - h^2 a) = 0,
-    r = (sqrt(h^2 b^2 + 4 (|x| - h^2 a)) - h b) / 2. Then w = b r zeta + z+, exactly
-    (e - e+) / h. Unlike forward Euler the discrete law has no chattering of order h: once
-    the error is inside the set it stays at zero under a constant disturbance, and the sign
-    never flips from step to step (units: e rad/s, z and w rad/s^2, a rad/s^3, b rad^1/2/s^3/2).
+    r = 2 (|x| - h^2 a) / (sqrt(h^2 b^2 + 4 (|x| - h^2 a)) + h b) (the form without
+    cancellation). Then w = b r zeta + z+, exactly (e - e+) / h.
+
+    The prediction knows only the law itself: in the rate loop the disturbance left after the
+    observer's cancellation and the cross term c4 are not in it. Under a constant disturbance
+    d the loop settles with w = d, constant from step to step (forward Euler keeps a sign
+    chattering of order h a in w), and a steady error h d, where forward Euler's error is of
+    order h^2 a: the implicit law is smoother, not closer (units: e rad/s, z and w rad/s^2,
+    a rad/s^3, b rad^1/2/s^3/2).
     """
     x = e - h * z
     thr = h * h * a
@@ -83,7 +88,8 @@ def implicit_super_twisting(e, z, a, b, h):
         r = 0.0
     else:
         zeta = 1.0 if x > 0.0 else -1.0
-        r = 0.5 * (math.sqrt(h * h * b * b + 4.0 * (abs(x) - thr)) - h * b)
+        excess = abs(x) - thr
+        r = 2.0 * excess / (math.sqrt(h * h * b * b + 4.0 * excess) + h * b)
     z_next = z + h * a * zeta
     return b * r * zeta + z_next, z_next
 

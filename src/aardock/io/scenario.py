@@ -169,9 +169,10 @@ class Gains(StrictModel):
     # (Brogliato, Polyakov & Efimov, IEEE TAC 2020: the sign of the predicted next error,
     # set-valued at zero; no discretisation chattering, no boundary layer to tune). Measured
     # in the paper's world (scripts/limit_cycle_tradeoff.py -> docs/LIMIT-CYCLE.md): it
-    # does not remove BHOSM's calm-air 2.5 Hz oscillation (aileron 8.76 -> 8.62 deg peak to
-    # peak), because that is the law's limit cycle with the loop's lag, not discretisation
-    # chattering, and case-2 success falls 69 -> 63 of 100 seeds; so "explicit" stays
+    # does not remove BHOSM's calm-air oscillation (aileron 6.09 -> 6.46 deg peak to peak over
+    # 60-100 s, its spectral line 2.5 -> 2.6 Hz): that is the law's limit cycle with the loop's
+    # lag, not discretisation chattering; and case-2 success falls 69 -> 61 of 100 seeds (8 lost,
+    # none gained, McNemar p 0.008). So "explicit" stays
     st_discretization: Literal["explicit", "implicit"] = "explicit"
     # command-filtered back-stepping (Farrell et al. 2009) at the surfaces: the rate loop's
     # command is magnitude- and rate-limited to the servo data and the unachieved part feeds

@@ -195,12 +195,12 @@ def sense(p, ring, k, t, noise, meas):
             for i in range(3):
                 meas.drogue_rel_ned[i] = row[16 + i] + (e0 if i == 0 else (e1 if i == 1 else e2))
     # the body-axis velocity: the latest NED velocity resolved with the latest measured attitude,
-    # v_b = C^T v_n. The velocity's direction turns slowly (path rates of a few 0.01 rad/s) while
-    # the body rotates fast, so this estimates the current alpha_k, beta_k better than resolving
-    # with the attitude of the velocity's own, older epoch, and C v_b gives the NED velocity
-    # back, so chi and gamma stay consistent with it. Measured: resolving with the epoch's
-    # attitude instead dropped the tuned realistic BHOSM from 20 to 0 of 40 case1-light-real
-    # seeds (7000-7039; median R_max 0.300 -> 0.399 m)
+    # v_b = C^T v_n, as the navigation computer combines the INS's newest outputs. The velocity's
+    # direction turns slowly (path rates of a few 0.01 rad/s) while the body rotates fast, so this
+    # is the better estimate of the *current* body velocity (alpha_k, beta_k): exact for a
+    # constant NED velocity whatever the body does, where the attitude of the velocity's own,
+    # older epoch lags the rotation by the latency (tests/test_sensing.py, "late_ned_velocity");
+    # and C v_b gives the NED velocity back, so chi and gamma stay consistent with it
     q0, q1, q2, q3 = meas.attitude_quat[0], meas.attitude_quat[1], meas.attitude_quat[2], meas.attitude_quat[3]
     vn, ve, vd = meas.velocity_ned[0], meas.velocity_ned[1], meas.velocity_ned[2]
     meas.velocity_body[0] = ((q0 * q0 + q1 * q1 - q2 * q2 - q3 * q3) * vn + 2.0 * (q1 * q2 + q0 * q3) * ve
