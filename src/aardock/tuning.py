@@ -212,8 +212,8 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
     flies the same training runs (0..train_runs-1 of train_seed) with the trial's gains, and J
     pools every run. Returns {"params": best gains, "objective": J and its parts of the best
     trial, "start": those of the starting gains, "trials": every trial's J, "trial_params": every
-    trial's gains}. ``out`` writes the
-    tuned scenario file (``.toml``). Everything is checked before the first run.
+    trial's gains}. ``out`` writes the tuned scenario file (``.toml``). Everything is checked
+    before the first run.
     """
     import optuna
 
