@@ -28,6 +28,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
+from _docs import emit  # scripts/_docs.py (the script's folder is on sys.path)
 
 SEED0 = 5000
 CASES = ("case1-light", "case2-moderate")
@@ -222,12 +223,7 @@ def main():
            else "re-rendered from the last run" if a.render_only else "one full run")
     lines += ["", f"{len(jobs) * a.seeds + len(calm_jobs)} runs ({how}); this call took "
               f"{time.perf_counter() - t0:.0f} s on {a.workers} processes.", ""]
-    text = "\n".join(lines)
-    print(text)
-    if a.write:
-        path = Path(__file__).resolve().parents[1] / "docs" / "ABLATIONS.md"
-        path.write_text(text)
-        print("wrote", path)
+    emit(lines, "ABLATIONS.md", a.write)
 
 
 if __name__ == "__main__":

@@ -27,9 +27,9 @@ import argparse
 import math
 import time
 from concurrent.futures import ProcessPoolExecutor
-from pathlib import Path
 
 import numpy as np
+from _docs import emit  # scripts/_docs.py (the script's folder is on sys.path)
 
 SEED0 = 7000
 R0 = 0.3
@@ -148,12 +148,7 @@ def main():
         lines.append("")
     n = len(calm_jobs) + len(turb_jobs) * a.seeds
     lines += [f"{n} runs in {time.perf_counter() - t0:.0f} s on {a.workers} processes.", ""]
-    text = "\n".join(lines)
-    print(text)
-    if a.write:
-        path = Path(__file__).resolve().parents[1] / "docs" / "LIMIT-CYCLE.md"
-        path.write_text(text)
-        print("wrote", path)
+    emit(lines, "LIMIT-CYCLE.md", a.write)
 
 
 if __name__ == "__main__":

@@ -17,9 +17,9 @@ import argparse
 import math
 import time
 from concurrent.futures import ProcessPoolExecutor
-from pathlib import Path
 
 import numpy as np
+from _docs import emit  # scripts/_docs.py (the script's folder is on sys.path)
 
 SEED0 = 6000
 CASES = ("case1-light-real", "case2-moderate-real")
@@ -134,12 +134,7 @@ def main():
         lines.append(f"| {c} | {d['drogue_lateral']:.2f} | {d['receiver_lateral']:.2f} | "
                      f"{d['drogue_vertical']:.2f} | {d['receiver_vertical']:.2f} |")
     lines += ["", f"{len(jobs) * a.seeds} runs in {time.perf_counter() - t0:.0f} s on {a.workers} processes.", ""]
-    text = "\n".join(lines)
-    print(text)
-    if a.write:
-        path = Path(__file__).resolve().parents[1] / "docs" / "REALISTIC-LIMITS.md"
-        path.write_text(text)
-        print("wrote", path)
+    emit(lines, "REALISTIC-LIMITS.md", a.write)
 
 
 if __name__ == "__main__":
