@@ -148,3 +148,82 @@ def test_exact_samples_give_the_truth_at_any_latency(pos_delay_s, rel_delay_s):
     est, est_drogue, _ = _feed(scn, cg, drogue, meas, rel, v)
     np.testing.assert_allclose(est[100:], cg[100:], atol=1e-6)
     np.testing.assert_allclose(est_drogue[100:], drogue[100:], atol=1e-6)
+
+
+# ---- pre-contact station alignment (navigation.align_station) --------------------------------
+def _align_params(tau, arm_trim=(0.0, 0.0), probe=(0.0, 0.0, 0.0)):
+    scn = load_scenario("case1-light").with_updates(navigation={"station_align_tau_s": tau})
+    p = navigation_params(scn, DT, np.array(probe))
+    p[0]["station_arm_yz"] = arm_trim
+    return p
+
+
+def test_station_alignment_is_a_first_order_lag_onto_the_seen_drogue():
+    from aardock.sensing.navigation import align_station
+
+    tau, n = 5.0, 400
+    p, s, m = _align_params(tau), new_navigation_state(), np.zeros(1, MEASUREMENT)
+    m[0]["attitude_quat"] = [1.0, 0.0, 0.0, 0.0]
+    m[0]["position_ned"] = [0.0, 2.0, -7000.0]
+    m[0]["drogue_rel_ned"] = [10.0, 0.3, -0.1]   # the drogue seen 0.3 m right, 0.1 m up
+    station = np.array([2.0, -7000.0])
+    for _ in range(n):
+        align_station(p[0], s[0], m[0], station)
+    target = np.array([2.3, -7000.1])
+    # the backward-Euler lag's exact response to a step, and within 1e-3 of the continuous one
+    a = tau / (tau + DT)
+    expect = target + (np.array([2.0, -7000.0]) - target) * a ** n
+    np.testing.assert_allclose(station, expect, rtol=0, atol=1e-9)
+    cont = target + (np.array([2.0, -7000.0]) - target) * np.exp(-n * DT / tau)
+    np.testing.assert_allclose(station, cont, rtol=0, atol=1e-3 * 0.3)
+    # tau = 0: the fixed station of the paper
+    p0, st0 = _align_params(0.0), np.array([2.0, -7000.0])
+    align_station(p0[0], s[0], m[0], st0)
+    assert st0.tolist() == [2.0, -7000.0]
+
+
+def test_station_alignment_subtracts_the_trim_arm_not_the_current_one():
+    """The target is the seen drogue minus the arm at the trim attitude: a pitch changes the
+    seen drogue (the probe moves with it) by exactly the arm's change, so the target does not
+    move with the receiver's own attitude."""
+    from aardock.sensing.navigation import align_station
+
+    probe = (8.0, 0.0, -1.0)
+    p = _align_params(1e-9, arm_trim=(0.0, -1.0), probe=probe)  # tau ~ 0+: one step lands on the target
+    s, m = new_navigation_state(), np.zeros(1, MEASUREMENT)
+    th = 0.1  # 0.1 rad nose up: the probe tip rises by 8 sin(th) and moves by the arm's change
+    m[0]["attitude_quat"] = [np.cos(th / 2), 0.0, np.sin(th / 2), 0.0]
+    m[0]["position_ned"] = [0.0, 0.0, 0.0]
+    arm_z = -8.0 * np.sin(th) - 1.0 * np.cos(th)
+    drogue_z = -1.0  # the drogue sits where the probe tip is at trim
+    m[0]["drogue_rel_ned"] = [5.0, 0.0, drogue_z - arm_z]
+    station = np.array([0.3, 0.3])
+    align_station(p[0], s[0], m[0], station)
+    np.testing.assert_allclose(station, [0.0, 0.0], atol=1e-7)  # the CG station of the trim arm
+
+
+def test_aligned_station_removes_the_position_estimates_bias_at_the_start_of_tracking():
+    """Closed loop, calm air, every sensor ideal but a 0.25 m bias of the INS position in y and
+    z (the realistic world's aligned station against the paper's fixed one): at the start of
+    tracking the true probe is off the drogue by about the bias with the fixed station, and
+    by less than a fifth of it with the aligned one."""
+    from aardock.sim import simulate
+
+    ideal = {"noise": [0.0] * 3, "bias": [0.0] * 3, "bias_walk": [0.0] * 3, "delay_s": 0.0,
+             "rate_hz": None, "lag_s": [0.0] * 3}
+    ch = {c: ideal for c in ("ins_velocity", "imu_rates", "air_data", "relative_navigation")}
+    ch["relative_navigation"] = ideal | {"noise_per_m": 0.0}
+    ch["attitude"] = {k: v for k, v in ideal.items() if k != "lag_s"}
+    ch["ins_position"] = ideal | {"bias": [0.0, 0.25, 0.25]}
+    err = {}
+    for tau in (0.0, 5.0):
+        scn = load_scenario("still-air-real").with_updates(
+            sensors=ch, navigation={"station_align_tau_s": tau},
+            timing={"duration_s": 30.0, "track_start_s": 29.99, "metrics_start_s": 0.0})
+        r = simulate(scn, "lqr")
+        assert not r.diverged
+        e = r.column("e_yz")[-2]  # the last sample of station keeping
+        err[tau] = float(np.hypot(*e))
+    bias = 0.25 * np.sqrt(2.0)
+    assert abs(err[0.0] - bias) < 0.25 * bias
+    assert err[5.0] < 0.2 * bias

@@ -139,3 +139,36 @@ def test_a_failed_run_is_charged_as_a_divergence_of_the_whole_run():
     v = objective_value([ok, failed], window_s=70.0, duration_s=100.0)
     assert v["diverged_fraction"] == 0.5 and v["lost_fraction"] == 0.5
     assert v["J"] == pytest.approx(0.5 + 0.1 * (0.1 + 3.0) / 2 / 0.3 + 0.5 + 0.5)
+
+
+def test_adrc_tunes_its_loop_bandwidths_not_only_the_observer_ratio():
+    """ADRC's w_c fields default to None (each loop's H gain): its free gains are the five w_c,
+    started from those H gains, and wo_ratio; a w_c a scenario sets starts from its own value."""
+    scn = load_scenario("case1-light")
+    g = scn.controller.gains
+    keys = free_gains(scn, "adrc")
+    assert [f for _, f in keys] == ["wc_vk", "wc1", "wc2", "wc3", "wc4", "wo_ratio"]
+    assert _bounds(scn, "adrc", "wc4")[0] == g.H4 and _bounds(scn, "adrc", "wc_vk")[0] == g.H_vk
+    assert _bounds(scn.with_updates(controller={"adrc": {"wc2": 3.0}}), "adrc", "wc2")[0] == 3.0
+
+
+def test_a_combination_the_scenario_rejects_costs_the_worst_objective_and_runs_nothing(monkeypatch):
+    """wc4 = 100 rad/s with wo_ratio 16 puts ADRC's rate-loop observer at 1600 rad/s, beyond its
+    300 rad/s bound: the trial is charged the objective of a trial whose every run failed, and
+    no run is flown; a valid combination is flown and scored by the objective."""
+    import aardock.tuning as tuning
+
+    base = _short()
+    flown = []
+    monkeypatch.setattr(tuning, "_evaluate", lambda *a: flown.append(a) or [])
+    bad = {"adrc.wc4": 100.0, "adrc.wo_ratio": 16.0}
+    val = tuning._trial_value(None, base, "adrc", bad, [(base, None)], 1000, 1, 1)
+    assert val == tuning.INFEASIBLE and not flown
+    worst = objective_value([dict(diverged=True, status="failed", time_outside_R0_s=100.0,
+                                  R_max_m=math.inf, tv_aileron=0.0, tv_elevator=0.0)], window_s=8.0,
+                            duration_s=24.0)
+    assert tuning.INFEASIBLE["J"] == pytest.approx(worst["J"])
+    monkeypatch.undo()
+    ok = tuning._trial_value(None, base, "adrc", {"adrc.wc4": 8.0, "adrc.wo_ratio": 4.0}, [(base, None)], 1000,
+                             1, 1)
+    assert "infeasible" not in ok and ok["J"] < tuning.INFEASIBLE["J"]

@@ -5,7 +5,11 @@ Procedure (the same for every controller, in code so that nobody tunes one by ha
 1. **Free gains.** Each controller declares its free gains (``free_gains``): the cascade's loop
    gains H1-H4 and H_vk and the order of the drogue feedforward (ref_order) for BHOSM and FLC
    (plus the super-twisting constant st_L and its boundary layer for BHOSM), every field of
-   ``[controller.lqr]`` for LQR and of ``[controller.adrc]`` for ADRC.
+   ``[controller.lqr]`` for LQR and of ``[controller.adrc]`` for ADRC. A field left unset
+   (None) whose value another gain defines is tuned from that value: ADRC's controller
+   bandwidths w_c default to the H gains of their loops (``control.adrc.bandwidths``), so its
+   free gains are the five w_c and wo_ratio, not wo_ratio alone (the observer bandwidths stay
+   wo_ratio * w_c unless a scenario sets them).
 2. **Search space.** Each free gain g is searched on a log scale over [g0 / 4, 4 g0] around its
    value g0 in the starting scenario, clipped to the field's own validation bounds: the same
    relative range for every controller. An integer field (a structural choice such as
@@ -70,8 +74,23 @@ def free_gains(scn: Scenario, controller: str) -> list[tuple[str, str]]:
     if section is None or not type(section).model_fields:
         raise ValueError(f"controller {controller!r} declares no free gains to tune; tunable: "
                          f"{', '.join(sorted(set(FREE_GAINS) | {'lqr', 'adrc'}))}")
-    return [(controller, f) for f in type(section).model_fields
-            if isinstance(getattr(section, f), (int, float)) and not isinstance(getattr(section, f), bool)]
+    out = []
+    for f in type(section).model_fields:
+        v = _start_value(scn, controller, f)
+        if isinstance(v, (int, float)) and not isinstance(v, bool):
+            out.append((controller, f))
+    return out
+
+
+def _start_value(scn: Scenario, section: str, field: str):
+    """The value a tuner starts a gain from: the field's own, or for a field left unset whose
+    value another gain defines, that value (ADRC's w_c: the H gain of its loop)."""
+    v = getattr(getattr(scn.controller, section), field)
+    if v is None and section == "adrc" and field.startswith("wc"):
+        from .control.adrc import LOOPS, bandwidths
+
+        return bandwidths(scn)[0][LOOPS.index(field[2:])]
+    return v
 
 
 def _field_bounds(model, field: str) -> tuple[float, float]:
@@ -91,8 +110,9 @@ def _bounds(scn: Scenario, section: str, field: str) -> tuple[float, float, floa
     gain at 0, such as a boundary layer that is off, starts the range at the bottom of its
     field's bounds: [0, 4 x the default of 1e-2] is not a log range, so [1e-3, 1] is used)."""
     model = getattr(scn.controller, section)
-    g0 = float(getattr(model, field))
-    if isinstance(getattr(model, field), int) and not isinstance(getattr(model, field), bool):
+    v = _start_value(scn, section, field)
+    g0 = float(v)
+    if isinstance(v, int) and not isinstance(v, bool):
         lo, hi = _field_bounds(model, field)
         return g0, lo, hi
     if g0 == 0.0:
@@ -114,7 +134,7 @@ def _bounds(scn: Scenario, section: str, field: str) -> tuple[float, float, floa
 
 def _is_int(scn: Scenario, key: str) -> bool:
     section, field = key.split(".")
-    v = getattr(getattr(scn.controller, section), field)
+    v = _start_value(scn, section, field)
     return isinstance(v, int) and not isinstance(v, bool)
 
 
@@ -141,6 +161,12 @@ def objective_value(rows: list[dict], window_s: float, R0: float = 0.3, duration
             "lost_fraction": float(np.mean(lost))}
 
 
+# J of a gain combination the scenario's validation rejects, charged as if every training run
+# had failed (S = 0, R_max at its cap, diverged over the whole run): the worst J there is
+INFEASIBLE = {"J": 1.0 + W_RMAX * R_CAP_M / 0.3 + 1.0 + 1.0, "success_rate": 0.0, "R_max_median_m": R_CAP_M,
+              "mean_surface_rate_radps": 0.0, "diverged_fraction": 1.0, "lost_fraction": 1.0, "infeasible": True}
+
+
 def _updates(params: dict) -> dict:
     out: dict = {}
     for key, v in params.items():
@@ -164,6 +190,21 @@ def _evaluate(pool, base: Scenario, controller: str, params: dict, train_seed: i
                          chunks, [hose_state] * len(chunks)):
         rows.extend(part)
     return sorted(rows, key=lambda r: r["run_id"])
+
+
+def _trial_value(pool, base: Scenario, controller: str, params: dict, training, train_seed: int,
+                 train_runs: int, workers: int) -> dict:
+    """J and its parts for one trial's gains, pooled over the training scenarios; a combination
+    the scenario's validation rejects (e.g. ADRC's wo_ratio * w_c beyond the observer bound) is
+    charged ``INFEASIBLE`` without flying a run."""
+    try:
+        base.with_updates(controller={"kind": controller, **_updates(params)})
+    except ValueError:
+        return dict(INFEASIBLE)
+    rows = [r for scn, hose_state in training
+            for r in _evaluate(pool, scn, controller, params, train_seed, train_runs, hose_state, workers)]
+    return objective_value(rows, base.timing.duration_s - base.timing.metrics_start_s,
+                           duration_s=base.timing.duration_s)
 
 
 def _check_training_scenarios(base: Scenario, names) -> list[Scenario]:
@@ -239,7 +280,6 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
     for scn in extra:
         check_flight_condition(scn)
     space = {f"{s}.{f}": _bounds(base, s, f) for s, f in free_gains(base, controller)}
-    window_s = base.timing.duration_s - base.timing.metrics_start_s
     training = [(base, settled_hose(base))] + [(scn, settled_hose(scn)) for scn in extra]
     t0 = time.perf_counter()
     sampler = optuna.samplers.CmaEsSampler(seed=sampler_seed, warn_independent_sampling=False)
@@ -260,9 +300,7 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
                     params[k] = 0.0  # the start exactly as given (a switched-off term)
                 else:
                     params[k] = trial.suggest_float(k, lo, hi, log=True)
-            rows = [r for scn, hose_state in training
-                    for r in _evaluate(pool, scn, controller, params, train_seed, train_runs, hose_state, workers)]
-            val = objective_value(rows, window_s, duration_s=base.timing.duration_s)
+            val = _trial_value(pool, base, controller, params, training, train_seed, train_runs, workers)
             parts[trial.number] = val
             trial_params[trial.number] = dict(params)
             if progress:

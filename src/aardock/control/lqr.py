@@ -60,8 +60,10 @@ error: the CG command is eq 12 exactly as ``cascade.docking_reference`` builds i
 measured CG + R_IB p_bp + drogue_rel, command = drogue - R_IB p_bp, with the current arm (the
 design's position state is the probe itself, whose attitude dependence the model holds, so no
 low-pass of the arm is needed): e = y_cg - command = probe - drogue = -drogue_rel. Before
-``tracking`` (and whenever the station changes, e.g. at a docking capture) the probe command is
-the CG station plus the arm latched at that moment. Anti-windup by conditional integration
+``tracking`` the probe command is the CG station plus the arm latched when station keeping
+began (the first sample, or a sample where tracking stops, e.g. at a docking capture), so that a
+station that moves slowly (aligned with the drogue, ``Navigation.station_align_tau_s``) keeps the
+arm it started with. Anti-windup by conditional integration
 (Astrom & Hagglund, Advanced PID Control, 2006, ch. 3, integrator windup): integrator i is
 frozen in a sample when some command u_j is beyond its limit and the integrator's increment
 would drive u_j further out (-K_(j,i) T e_i has the sign of the excess). Start: the past-command states hold
@@ -116,8 +118,8 @@ STATE_FIELDS = (
     Field("z", (N_Z_MAX,), "SI", "augmented perturbation state (this sample)"),
     Field("xi", (N_I,), "m s, m", "integrators of e_y, e_z (m s) and e_Vk (m)"),
     Field("u_past", (MAX_DELAY_SAMPLES, N_U), "rad, 1", "past commands u_(k-1) .. u_(k-m) minus u*"),
-    Field("arm_hold", (2,), "m", "y, z of R_IB p_bp latched with the station"),
-    Field("station_seen", (2,), "m", "the station the arm was latched with"),
+    Field("arm_hold", (2,), "m", "y, z of R_IB p_bp latched when station keeping began"),
+    Field("was_tracking", (), "1", "1: the previous sample tracked the drogue"),
     Field("u0", (N_U,), "rad, 1", "the actuators' start (the truth's trim controls)"),
     Field("started", (), "1", "1 after the first sample"),
     Field("u_raw", (N_U,), "rad, 1", "unclipped command (scratch)"),
@@ -380,11 +382,12 @@ def _fill_state(p, s, meas, tracking, station_yz, vk_ref, ac, out):
     z[6] = _wrap(phi - p.euler_trim[0])
     z[7] = _wrap(theta - p.euler_trim[1])
     z[8] = _wrap(psi - p.euler_trim[2])
-    # station changes (start, docking capture): latch the arm with it
-    if station_yz[0] != s.station_seen[0] or station_yz[1] != s.station_seen[1]:
+    # station keeping begins (the first sample, or tracking stops at a docking capture): latch
+    # the arm with it
+    if s.started == 0.0 or (s.was_tracking != 0.0 and not tracking):
         for i in range(2):
             s.arm_hold[i] = _arm_yz(C, ac.probe_body_m, i)
-            s.station_seen[i] = station_yz[i]
+    s.was_tracking = 1.0 if tracking else 0.0
     for i in range(2):
         arm = _arm_yz(C, ac.probe_body_m, i)
         cg = meas.position_ned[1 + i]
@@ -466,8 +469,6 @@ def _bumpless(p, s):
 @njit(cache=True)
 def step(p, s, meas, u_applied, tracking, station_yz, vk_ref, rho, ac, u_out, out):
     """One LQR sample (module docstring): state, u = clip(u* - K z), conditional integration."""
-    if s.started == 0.0:
-        s.station_seen[0], s.station_seen[1] = math.nan, math.nan  # latch the arm now
     _fill_state(p, s, meas, tracking, station_yz, vk_ref, ac, out)
     if s.started == 0.0:
         _bumpless(p, s)

@@ -49,6 +49,8 @@ NAV_PARAMS = dtype_of((
     Field("accel_psd", (), "m2/s3", "white-acceleration spectral density q of the drogue model"),
     Field("rel_sigma_m", (3,), "m", "nominal relative-navigation noise sigma per NED axis"),
     Field("probe_body_m", (3,), "m", "probe tip in body axes (the controller's aircraft data)"),
+    Field("station_tau_s", (), "s", "pre-contact station alignment time constant (0: fixed NED station)"),
+    Field("station_arm_yz", (2,), "m", "y-z of the probe arm R_IB p_bp at the trim attitude (station alignment)"),
 ))
 
 NAV_STATE = dtype_of((
@@ -88,6 +90,7 @@ def navigation_params(scn, dt_s: float, probe_body_m) -> np.ndarray:
     r["rel_sigma_m"] = [max(s + rel.noise_per_m * scn.receiver.probe_standoff_m, nav.min_rel_sigma_m)
                         for s in rel.noise]
     r["probe_body_m"] = probe_body_m
+    r["station_tau_s"] = nav.station_align_tau_s
     return rec
 
 
@@ -200,6 +203,35 @@ def navigate(p, s, meas, out):
         out.position_ned[i] = s.position[i]
         out.drogue_rel_ned[i] = s.drogue[i, 0] - probe[i]
     s.k = k + 1
+
+
+@njit(cache=True)
+def align_station(p, s, meas, station):
+    """Move the pre-contact CG station (y, z) one step towards the drogue as the receiver sees
+    it (``Navigation.station_align_tau_s`` says when and why; a no-op at tau = 0).
+
+    The drogue as the receiver sees it is d^ = p^_CG + R^_IB p_bp + r (position estimate,
+    probe arm at the measured attitude, measured drogue-minus-probe vector). An error e_p of
+    the position estimate enters p^_CG and nothing else, so the true probe of a receiver
+    flying the command d^ - R_IB p_bp sits on the drogue whatever e_p is: the error cancels
+    as in tracking (eq 12). The arm subtracted is the one at the trim attitude (p.station_arm_yz),
+    held, not the current one: with the current arm the command would move with the pitch and
+    bank it makes the receiver fly (the loop eq 12's low-passed arm also breaks). Backward-Euler
+    first-order low-pass with time constant tau, started at the given station, so that the
+    drogue's turbulent motion is averaged out:
+
+        station += dt / (tau + dt) (d^ - arm_trim - station)    (y-z components).
+    """
+    if p.station_tau_s <= 0.0:
+        return
+    C = s.C
+    dcm_body_to_ned(meas.attitude_quat, C)
+    kf = p.dt_s / (p.station_tau_s + p.dt_s)
+    for i in range(2):
+        j = 1 + i
+        arm = C[j, 0] * p.probe_body_m[0] + C[j, 1] * p.probe_body_m[1] + C[j, 2] * p.probe_body_m[2]
+        target = meas.position_ned[j] + arm + meas.drogue_rel_ned[j] - p.station_arm_yz[i]
+        station[i] += kf * (target - station[i])
 
 
 def steady_state_gain(dt: float, q: float, sigma: float, tau: float):

@@ -137,9 +137,21 @@ class Navigation(StrictModel):
 
     ASSUMPTION (defaults, not tuned): crossover 0.5 rad/s (the INS velocity is trusted above
     about 0.1 Hz, the GPS position below); q = 1 m^2/s^3 (a drogue acceleration of about 1 m/s^2
-    correlated over about 1 s); sigma floor 1 cm."""
+    correlated over about 1 s); sigma floor 1 cm.
+
+    ``station_align_tau_s``: where the receiver holds its pre-contact station before tracking.
+    0 (the paper): at the fixed NED point of the settled drogue, flown on the receiver's own
+    position estimate, so every error of that estimate (INS/GPS bias and its drift) moves the
+    true station by as much and is still there, as a probe-drogue offset, when tracking starts.
+    > 0: aligned with the drogue as the receiver sees it (``navigation.align_station``): the
+    station is the low-passed, time constant station_align_tau_s, CG command that puts the probe
+    on the drogue's estimated y-z (position estimate + relative navigation), so the position
+    estimate's error cancels as it does in tracking. The pre-contact position is defined by the
+    drogue, astern of it and aligned with it (NATO ATP-56, the procedure the docking phases cite),
+    not by a point in space."""
 
     filter: Literal["none", "kalman"] = "none"
     position_crossover_radps: float = Field(0.5, gt=0, le=10, **_F)
     drogue_accel_psd: float = Field(1.0, gt=0, le=1000, **_F)
     min_rel_sigma_m: float = Field(0.01, gt=0, le=1, **_F)
+    station_align_tau_s: float = Field(0.0, ge=0, le=100, **_F)

@@ -35,7 +35,7 @@ from ..receiver.flightpath import FLIGHT_STATE, flight_state_from, flight_state_
 from ..receiver.frames import dcm_body_to_ned
 from ..receiver.plant import plant_rk4_step
 from ..sensing.measurement import MEASUREMENT
-from ..sensing.navigation import NAV_STATE, navigate
+from ..sensing.navigation import NAV_STATE, align_station, navigate
 from ..sensing.sensors import sense, store_truth
 from .divergence import HOSE_TENSION_LIMIT_N, divergence_code
 from .log import HOSE_SHAPE_NODES
@@ -158,6 +158,8 @@ def run_loop(w, n_steps, control_on, ac_model, cp, cstate, cout, sp, ring, noise
             navigate(w.nav_params[0], nav[0], meas[0], meas_c[0])
             rho_m = density(meas_c[0].position_ned[2], w.rho_model)
             tracking = t >= w.track_start_s - 1e-9
+            if not tracking and d.captured == 0:
+                align_station(w.nav_params[0], nav[0], meas_c[0], station)
             if dock_on:
                 d.s = s_cp
                 mr = meas_c[0].drogue_rel_ned
