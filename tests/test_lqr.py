@@ -14,7 +14,7 @@ from aardock.control import lqr, registry
 from aardock.io.results import metrics_of
 from aardock.io.scenario import load_scenario
 from aardock.receiver.aircraft import max_thrust
-from aardock.receiver.frames import quat_from_euler
+from aardock.receiver.frames import dcm_body_to_ned, quat_from_euler
 from aardock.sensing.measurement import MEASUREMENT
 from aardock.sim import simulate
 
@@ -261,6 +261,36 @@ def test_holding_the_station_uses_the_cg_station_and_the_latched_arm(design_ligh
     np.testing.assert_allclose([out[0]["err_y"], out[0]["err_z"]], [3.0 - 2.5, -7010.0 + 7010.2],
                                atol=1e-9)
     np.testing.assert_allclose([out[0]["cmd_y"], out[0]["cmd_z"]], station)
+
+
+def test_the_arm_is_latched_when_station_keeping_begins_not_when_the_station_moves(design_light):
+    """Station keeping holds the arm latched at its start (the first sample, or a sample where
+    tracking stops, e.g. a capture): a station that moves (aligned with the drogue) and an
+    attitude that changes leave it alone; tracking -> not tracking latches the arm of that
+    moment."""
+    d = design_light
+    p = lqr.params_of(d)
+    s, out = np.zeros(1, lqr.STATE), np.zeros(1, lqr.OUTPUT)
+    u = np.zeros(4)
+    meas = _trim_measurement(d, 4.0, 4.0)
+    station = np.array([2.5, -7010.2])
+    _run_steps(p[0], s[0], meas[0], d.u_trim, False, station, d.trim.speed_mps, d.rho, d.ac, u, out[0], 1)
+    arm0 = s[0]["arm_hold"].copy()
+    pitched = _trim_measurement(d, 4.0, 4.0)
+    q = np.zeros(4)
+    quat_from_euler(0.05, d.trim.theta_rad + 0.05, d.trim.psi_rad, q)
+    pitched[0]["attitude_quat"] = q
+    moved = np.array([2.6, -7010.1])
+    _one_step(p[0], s[0], pitched[0], d.u_trim, False, moved, d.trim.speed_mps, d.rho, d.ac, u, out[0])
+    np.testing.assert_array_equal(s[0]["arm_hold"], arm0)
+    _one_step(p[0], s[0], pitched[0], d.u_trim, True, moved, d.trim.speed_mps, d.rho, d.ac, u, out[0])
+    np.testing.assert_array_equal(s[0]["arm_hold"], arm0)
+    _one_step(p[0], s[0], pitched[0], d.u_trim, False, moved, d.trim.speed_mps, d.rho, d.ac, u, out[0])
+    C = np.zeros((3, 3))
+    dcm_body_to_ned(q, C)
+    arm_now = (C @ np.asarray(d.ac.probe_body_m))[1:3]
+    assert np.max(np.abs(arm_now - arm0)) > 0.1  # the two attitudes' arms differ
+    np.testing.assert_allclose(s[0]["arm_hold"], arm_now, atol=1e-12)
 
 
 # ---- 3. a docking run in still air ----------------------------------------------------------

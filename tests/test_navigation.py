@@ -151,11 +151,9 @@ def test_exact_samples_give_the_truth_at_any_latency(pos_delay_s, rel_delay_s):
 
 
 # ---- pre-contact station alignment (navigation.align_station) --------------------------------
-def _align_params(tau, arm_trim=(0.0, 0.0), probe=(0.0, 0.0, 0.0)):
+def _align_params(tau, probe=(0.0, 0.0, 0.0)):
     scn = load_scenario("case1-light").with_updates(navigation={"station_align_tau_s": tau})
-    p = navigation_params(scn, DT, np.array(probe))
-    p[0]["station_arm_yz"] = arm_trim
-    return p
+    return navigation_params(scn, DT, np.array(probe))
 
 
 def test_station_alignment_is_a_first_order_lag_onto_the_seen_drogue():
@@ -182,24 +180,31 @@ def test_station_alignment_is_a_first_order_lag_onto_the_seen_drogue():
     assert st0.tolist() == [2.0, -7000.0]
 
 
-def test_station_alignment_subtracts_the_trim_arm_not_the_current_one():
-    """The target is the seen drogue minus the arm at the trim attitude: a pitch changes the
-    seen drogue (the probe moves with it) by exactly the arm's change, so the target does not
-    move with the receiver's own attitude."""
+def test_station_alignment_holds_the_first_measured_arm_not_the_current_one():
+    """The target is the seen drogue minus the arm latched from the first measured attitude: a
+    later pitch changes the seen drogue (the probe moves with it) by exactly the arm's change, so
+    the target does not move with the receiver's own attitude."""
     from aardock.sensing.navigation import align_station
 
-    probe = (8.0, 0.0, -1.0)
-    p = _align_params(1e-9, arm_trim=(0.0, -1.0), probe=probe)  # tau ~ 0+: one step lands on the target
+    def quat(th):  # nose up by th
+        return [np.cos(th / 2), 0.0, np.sin(th / 2), 0.0]
+
+    probe = (8.0, 0.5, -1.0)
+    p = _align_params(1e-9, probe=probe)  # tau ~ 0+: each step lands on the target
     s, m = new_navigation_state(), np.zeros(1, MEASUREMENT)
-    th = 0.1  # 0.1 rad nose up: the probe tip rises by 8 sin(th) and moves by the arm's change
-    m[0]["attitude_quat"] = [np.cos(th / 2), 0.0, np.sin(th / 2), 0.0]
     m[0]["position_ned"] = [0.0, 0.0, 0.0]
-    arm_z = -8.0 * np.sin(th) - 1.0 * np.cos(th)
-    drogue_z = -1.0  # the drogue sits where the probe tip is at trim
-    m[0]["drogue_rel_ned"] = [5.0, 0.0, drogue_z - arm_z]
+    m[0]["attitude_quat"] = quat(0.0)
+    m[0]["drogue_rel_ned"] = [5.0, 0.0, 0.0]  # the probe on the drogue: y = 0.5, z = -1
     station = np.array([0.3, 0.3])
     align_station(p[0], s[0], m[0], station)
-    np.testing.assert_allclose(station, [0.0, 0.0], atol=1e-7)  # the CG station of the trim arm
+    np.testing.assert_allclose(station, [0.0, 0.0], atol=1e-7)  # CG station: the CG itself
+    th = 0.1  # the receiver pitches 0.1 rad up; the CG and the drogue stay where they are
+    arm_z = -8.0 * np.sin(th) - 1.0 * np.cos(th)
+    m[0]["attitude_quat"] = quat(th)
+    m[0]["drogue_rel_ned"] = [5.0, 0.0, -1.0 - arm_z]
+    align_station(p[0], s[0], m[0], station)
+    np.testing.assert_allclose(station, [0.0, 0.0], atol=1e-7)
+    np.testing.assert_allclose(s[0]["station_arm"], [0.5, -1.0], atol=1e-12)
 
 
 def test_aligned_station_removes_the_position_estimates_bias_at_the_start_of_tracking():

@@ -152,23 +152,32 @@ def test_adrc_tunes_its_loop_bandwidths_not_only_the_observer_ratio():
     assert _bounds(scn.with_updates(controller={"adrc": {"wc2": 3.0}}), "adrc", "wc2")[0] == 3.0
 
 
-def test_a_combination_the_scenario_rejects_costs_the_worst_objective_and_runs_nothing(monkeypatch):
+def test_a_combination_the_section_rejects_is_pruned_unflown_and_never_best(monkeypatch):
     """wc4 = 100 rad/s with wo_ratio 16 puts ADRC's rate-loop observer at 1600 rad/s, beyond its
-    300 rad/s bound: the trial is charged the objective of a trial whose every run failed, and
-    no run is flown; a valid combination is flown and scored by the objective."""
+    300 rad/s bound although each gain is within its range: ``_rejected`` names the bound, and
+    in a study such a trial is pruned without a run and never becomes the best."""
+    import optuna
+
     import aardock.tuning as tuning
 
     base = _short()
+    why = tuning._rejected(base, "adrc", {"adrc.wc4": 100.0, "adrc.wo_ratio": 16.0})
+    assert why is not None and "observer bound" in why
+    assert tuning._rejected(base, "adrc", {"adrc.wc4": 8.0, "adrc.wo_ratio": 4.0}) is None
+    # a study where the sampler proposes the rejected combination: one pruned trial, not flown
     flown = []
-    monkeypatch.setattr(tuning, "_evaluate", lambda *a: flown.append(a) or [])
-    bad = {"adrc.wc4": 100.0, "adrc.wo_ratio": 16.0}
-    val = tuning._trial_value(None, base, "adrc", bad, [(base, None)], 1000, 1, 1)
-    assert val == tuning.INFEASIBLE and not flown
-    worst = objective_value([dict(diverged=True, status="failed", time_outside_R0_s=100.0,
-                                  R_max_m=math.inf, tv_aileron=0.0, tv_elevator=0.0)], window_s=8.0,
-                            duration_s=24.0)
-    assert tuning.INFEASIBLE["J"] == pytest.approx(worst["J"])
-    monkeypatch.undo()
-    ok = tuning._trial_value(None, base, "adrc", {"adrc.wc4": 8.0, "adrc.wo_ratio": 4.0}, [(base, None)], 1000,
-                             1, 1)
-    assert "infeasible" not in ok and ok["J"] < tuning.INFEASIBLE["J"]
+    real = tuning._evaluate
+    monkeypatch.setattr(tuning, "_evaluate", lambda *a: flown.append(a[3]) or real(*a))
+    fixed = {"adrc.wc4": 100.0, "adrc.wo_ratio": 16.0}
+
+    class Proposer(optuna.samplers.RandomSampler):  # proposes the rejected combination at trial 1
+        def sample_independent(self, study, trial, name, dist):
+            if trial.number == 1 and name in fixed:
+                return fixed[name]
+            return super().sample_independent(study, trial, name, dist)
+
+    monkeypatch.setattr(optuna.samplers, "CmaEsSampler", lambda **kw: Proposer(seed=0))
+    r = tune(base, "adrc", budget=2, train_runs=1, workers=1, progress=False)
+    assert r["trials"][1] == math.inf and r["trial_params"][1]["adrc.wc4"] == 100.0
+    assert len(flown) == 1 and flown[0]["adrc.wc4"] != 100.0  # only the start was flown
+    assert math.isfinite(r["objective"]["J"])

@@ -33,6 +33,10 @@ Procedure (the same for every controller, in code so that nobody tunes one by ha
    pooled training on the two realistic cases picked an LQR set that docked more often in the
    moderate case but diverged in 101 of 500 held-out light-turbulence runs (the previous set:
    none).
+   A trial whose gains are each within their range but whose combination the controller
+   section rejects (ADRC: wo_ratio * w_c beyond the observer bound) is not flown: it is pruned
+   (``optuna.TrialPruned``), counts against the budget and is never ranked, so CMA-ES learns
+   only from flown trials.
 5. **Judging** happens elsewhere, on a campaign with another campaign seed (held-out seeds);
    ``disjoint_seeds`` checks that no turbulence seed of it was used in training.
 
@@ -161,12 +165,6 @@ def objective_value(rows: list[dict], window_s: float, R0: float = 0.3, duration
             "lost_fraction": float(np.mean(lost))}
 
 
-# J of a gain combination the scenario's validation rejects, charged as if every training run
-# had failed (S = 0, R_max at its cap, diverged over the whole run): the worst J there is
-INFEASIBLE = {"J": 1.0 + W_RMAX * R_CAP_M / 0.3 + 1.0 + 1.0, "success_rate": 0.0, "R_max_median_m": R_CAP_M,
-              "mean_surface_rate_radps": 0.0, "diverged_fraction": 1.0, "lost_fraction": 1.0, "infeasible": True}
-
-
 def _updates(params: dict) -> dict:
     out: dict = {}
     for key, v in params.items():
@@ -192,15 +190,25 @@ def _evaluate(pool, base: Scenario, controller: str, params: dict, train_seed: i
     return sorted(rows, key=lambda r: r["run_id"])
 
 
+def _rejected(base: Scenario, controller: str, params: dict) -> str | None:
+    """The validation error of a trial's gains where their controller section rejects the
+    combination (e.g. ADRC's wo_ratio * w_c beyond the observer bound: each gain is within its
+    own range, their product is not), else None. Only the section's own validation counts; any
+    other error is a fault and propagates."""
+    from pydantic import ValidationError
+
+    for section, fields in _updates(params).items():
+        model = getattr(base.controller, section)
+        try:
+            type(model).model_validate(model.model_dump() | fields)
+        except ValidationError as exc:
+            return f"controller.{section}: {exc.errors()[0]['msg']}"
+    return None
+
+
 def _trial_value(pool, base: Scenario, controller: str, params: dict, training, train_seed: int,
                  train_runs: int, workers: int) -> dict:
-    """J and its parts for one trial's gains, pooled over the training scenarios; a combination
-    the scenario's validation rejects (e.g. ADRC's wo_ratio * w_c beyond the observer bound) is
-    charged ``INFEASIBLE`` without flying a run."""
-    try:
-        base.with_updates(controller={"kind": controller, **_updates(params)})
-    except ValueError:
-        return dict(INFEASIBLE)
+    """J and its parts for one trial's gains, pooled over the training scenarios."""
     rows = [r for scn, hose_state in training
             for r in _evaluate(pool, scn, controller, params, train_seed, train_runs, hose_state, workers)]
     return objective_value(rows, base.timing.duration_s - base.timing.metrics_start_s,
@@ -300,6 +308,11 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
                     params[k] = 0.0  # the start exactly as given (a switched-off term)
                 else:
                     params[k] = trial.suggest_float(k, lo, hi, log=True)
+            why = _rejected(base, controller, params)
+            if why is not None:  # not flown and never ranked (CMA-ES learns from completed trials)
+                parts[trial.number] = {"J": math.inf, "rejected": why}
+                trial_params[trial.number] = dict(params)
+                raise optuna.TrialPruned(why)
             val = _trial_value(pool, base, controller, params, training, train_seed, train_runs, workers)
             parts[trial.number] = val
             trial_params[trial.number] = dict(params)

@@ -50,7 +50,6 @@ NAV_PARAMS = dtype_of((
     Field("rel_sigma_m", (3,), "m", "nominal relative-navigation noise sigma per NED axis"),
     Field("probe_body_m", (3,), "m", "probe tip in body axes (the controller's aircraft data)"),
     Field("station_tau_s", (), "s", "pre-contact station alignment time constant (0: fixed NED station)"),
-    Field("station_arm_yz", (2,), "m", "y-z of the probe arm R_IB p_bp at the trim attitude (station alignment)"),
 ))
 
 NAV_STATE = dtype_of((
@@ -63,6 +62,8 @@ NAV_STATE = dtype_of((
     Field("C", (3, 3), "1", "scratch: body -> NED DCM"),
     Field("v_ned", (3,), "m/s", "scratch: INS velocity in NED"),
     Field("probe", (3,), "m", "scratch: estimated probe tip"),
+    Field("station_arm", (2,), "m", "y-z of the probe arm R_IB p_bp latched at the first aligned sample"),
+    Field("station_arm_set", (), "1", "1 once station_arm is latched"),
 ))
 
 
@@ -208,19 +209,22 @@ def navigate(p, s, meas, out):
 @njit(cache=True)
 def align_station(p, s, meas, station):
     """Move the pre-contact CG station (y, z) one step towards the drogue as the receiver sees
-    it (``Navigation.station_align_tau_s`` says when and why; a no-op at tau = 0).
+    it (``Navigation.station_align_tau_s`` says when and why; a no-op at tau = 0). Called at
+    every loop step before tracking, with the loop step p.dt_s.
 
     The drogue as the receiver sees it is d^ = p^_CG + R^_IB p_bp + r (position estimate,
-    probe arm at the measured attitude, measured drogue-minus-probe vector). An error e_p of
-    the position estimate enters p^_CG and nothing else, so the true probe of a receiver
-    flying the command d^ - R_IB p_bp sits on the drogue whatever e_p is: the error cancels
-    as in tracking (eq 12). The arm subtracted is the one at the trim attitude (p.station_arm_yz),
-    held, not the current one: with the current arm the command would move with the pitch and
-    bank it makes the receiver fly (the loop eq 12's low-passed arm also breaks). Backward-Euler
-    first-order low-pass with time constant tau, started at the given station, so that the
-    drogue's turbulent motion is averaged out:
+    probe arm at the measured attitude, measured drogue-minus-probe vector; with docking on, r
+    points at the aim point, so the station lines up with the aim offset). An error e_p of the
+    position estimate enters p^_CG alone, so the true probe of a receiver flying the command
+    d^ - arm sits on the drogue whatever e_p is: that error cancels, as in tracking (eq 12);
+    an attitude error still moves the probe by the arm's error, as it does in tracking. The arm
+    subtracted is held, latched from the measured attitude at the first sample (the receiver
+    knows only its measurement, not its true trim): with the current arm the command would move
+    with the pitch and bank it makes the receiver fly (the loop eq 12's low-passed arm also
+    breaks). Backward-Euler first-order low-pass with time constant tau, started at the given
+    station, so that the drogue's turbulent motion is averaged out:
 
-        station += dt / (tau + dt) (d^ - arm_trim - station)    (y-z components).
+        station += dt / (tau + dt) (d^ - arm_held - station)    (y-z components).
     """
     if p.station_tau_s <= 0.0:
         return
@@ -230,8 +234,11 @@ def align_station(p, s, meas, station):
     for i in range(2):
         j = 1 + i
         arm = C[j, 0] * p.probe_body_m[0] + C[j, 1] * p.probe_body_m[1] + C[j, 2] * p.probe_body_m[2]
-        target = meas.position_ned[j] + arm + meas.drogue_rel_ned[j] - p.station_arm_yz[i]
+        if s.station_arm_set == 0.0:
+            s.station_arm[i] = arm
+        target = meas.position_ned[j] + arm + meas.drogue_rel_ned[j] - s.station_arm[i]
         station[i] += kf * (target - station[i])
+    s.station_arm_set = 1.0
 
 
 def steady_state_gain(dt: float, q: float, sigma: float, tau: float):

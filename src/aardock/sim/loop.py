@@ -158,7 +158,7 @@ def run_loop(w, n_steps, control_on, ac_model, cp, cstate, cout, sp, ring, noise
             navigate(w.nav_params[0], nav[0], meas[0], meas_c[0])
             rho_m = density(meas_c[0].position_ned[2], w.rho_model)
             tracking = t >= w.track_start_s - 1e-9
-            if not tracking and d.captured == 0:
+            if not tracking:  # (after a capture tracking is switched off below, not here)
                 align_station(w.nav_params[0], nav[0], meas_c[0], station)
             if dock_on:
                 d.s = s_cp
