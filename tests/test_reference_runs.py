@@ -39,7 +39,8 @@ def test_shipped_run_reproduces_its_reference_log(case, controller):
     assert m["diverged"] == m_ref["diverged"]
 
 
-REALISM_OFF = dict(receiver={"aerodynamics": "paper"}, actuators={"model": "ideal"}, navigation={"filter": "none"},
+REALISM_OFF = dict(receiver={"aerodynamics": "paper"}, actuators={"model": "ideal"},
+                   navigation={"filter": "none", "station_align_tau_s": 0.0},
                    sensors={"model": "ideal"}, controller={"rate_hz": None, "computation_delay_s": 0.0})
 
 
