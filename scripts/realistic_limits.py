@@ -42,6 +42,13 @@ VARIANTS = (
     ("ideal IMU rates", {"sensors": {"imu_rates": IDEAL_SENSOR}}),
     ("ideal air data", {"sensors": {"air_data": IDEAL_SENSOR}}),
     ("ideal relative navigation", {"sensors": {"relative_navigation": IDEAL_SENSOR | {"noise_per_m": 0.0}}}),
+    # which part of the relative navigation: its noise, its bias, or its latency and rate
+    ("relative navigation without noise", {"sensors": {"relative_navigation": {"noise": [0.0, 0.0, 0.0],
+                                                                              "noise_per_m": 0.0}}}),
+    ("relative navigation without bias", {"sensors": {"relative_navigation": {"bias": [0.0, 0.0, 0.0],
+                                                                             "bias_walk": [0.0, 0.0, 0.0]}}}),
+    ("relative navigation without latency, every step", {"sensors": {"relative_navigation": {
+        "delay_s": 0.0, "rate_hz": None, "lag_s": [0.0, 0.0, 0.0]}}}),
 )
 
 
