@@ -1,6 +1,8 @@
 """Campaign throughput: N runs of case2-moderate per controller (BHOSM and FLC) on a local Dask
 cluster with 2 workers, wall time including cluster start-up, and the throughput of 2 workers
-against 1 (measured on a smaller campaign of the same runs).
+against 1 (measured on a smaller campaign of the same runs), beside the machine's own ceiling
+for it: the same runs in one process alone against two processes at once, without Dask (what
+two cores give this loop here; no scheduler can do better).
 
     PYTHONPATH=src python benchmarks/bench_campaign.py [--runs 1000] [--ratio-runs 100]
 """
@@ -21,6 +23,33 @@ def timed(runs, workers, out, batch=20):
     return time.perf_counter() - t0, summary
 
 
+def _batch(n):
+    """Seconds for n case2-moderate runs (BHOSM then FLC) in this process, after a warm-up run."""
+    from aardock.campaign import Dispersions, run_batch, settled_hose
+    from aardock.io.scenario import load_scenario
+
+    scn = load_scenario("case2-moderate")
+    hose = settled_hose(scn)
+    bj, dj = scn.model_dump_json(), Dispersions().model_dump_json()
+    run_batch(bj, dj, 5, [(0, "bhosm"), (0, "flc")], hose)
+    t0 = time.perf_counter()
+    run_batch(bj, dj, 5, [(k, c) for k in range(n // 2) for c in ("bhosm", "flc")], hose)
+    return time.perf_counter() - t0
+
+
+def machine_ceiling(n=40):
+    """(one process alone, two processes at once) seconds for n runs each: the throughput ratio
+    2 t1 / t2 is what two cores of this machine give the loop, with no scheduler in between
+    (each process with one BLAS thread, as Dask's workers have: ``aardock.parallel``)."""
+    from aardock.parallel import process_pool
+
+    with process_pool(2) as ex:
+        list(ex.map(_batch, [2, 2]))  # both workers compiled and warm
+        t1 = ex.submit(_batch, n).result()
+        t2 = max(ex.map(_batch, [n, n]))
+    return t1, t2
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=1000)
@@ -33,6 +62,9 @@ def main():
             tf, _ = timed(a.runs, 2, f"{d}/full", a.batch)
             print(f"{2 * a.runs} runs (BHOSM and FLC), batch {a.batch}, 2 workers incl. start-up: {tf:.1f} s")
             return
+        c1, c2 = machine_ceiling()
+        print(f"machine ceiling (no Dask): 40 runs in 1 process {c1:.1f} s, 40 runs in each of 2 processes "
+              f"at once {c2:.1f} s; throughput ratio 2/1 = {2 * c1 / c2:.2f}")
         s1, _ = timed(1, 1, f"{d}/s1")  # start-up and one run per controller
         s2, _ = timed(1, 2, f"{d}/s2")
         t1, _ = timed(a.ratio_runs, 1, f"{d}/w1")

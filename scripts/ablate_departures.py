@@ -24,11 +24,12 @@ import argparse
 import math
 import pickle
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 from _docs import emit  # scripts/_docs.py (the script's folder is on sys.path)
+
+from aardock.parallel import process_pool
 
 SEED0 = 5000
 CASES = ("case1-light", "case2-moderate")
@@ -126,11 +127,11 @@ def main():
         calm = {key: v for key, v in calm.items() if key[0] == CALM_CASE}
         if a.refresh_realistic:  # the realistic rows only (after re-tuning or a filter change)
             real = [j for j in jobs if j[0] in REAL_CASES]
-            with ProcessPoolExecutor(a.workers) as ex:
+            with process_pool(a.workers) as ex:
                 res.update({(c, k, lab): r for c, k, lab, r in ex.map(_job, real)})
             cache.write_bytes(pickle.dumps((res, calm)))
     else:
-        with ProcessPoolExecutor(a.workers) as ex:
+        with process_pool(a.workers) as ex:
             res = {(c, k, lab): r for c, k, lab, r in ex.map(_job, jobs)}
             calm = {(c, k, lab): r for c, k, lab, r in ex.map(_calm_job, calm_jobs)}
         cache.parent.mkdir(parents=True, exist_ok=True)

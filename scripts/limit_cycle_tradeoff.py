@@ -26,10 +26,11 @@ from __future__ import annotations
 import argparse
 import math
 import time
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 from _docs import emit  # scripts/_docs.py (the script's folder is on sys.path)
+
+from aardock.parallel import process_pool
 
 SEED0 = 7000
 R0 = 0.3
@@ -114,7 +115,7 @@ def main():
     t0 = time.perf_counter()
     calm_jobs = [(w, calm, tuned, lab, g) for w, calm, _, tuned in WORLDS for lab, g in VARIANTS]
     turb_jobs = [(w, turb, tuned, lab, g, a.seeds) for w, _, turb, tuned in WORLDS for lab, g in VARIANTS]
-    with ProcessPoolExecutor(a.workers) as ex:
+    with process_pool(a.workers) as ex:
         calm = {(w, lab): v for w, lab, v in ex.map(_calm, calm_jobs)}
         turb = {(w, lab): v for w, lab, v in ex.map(_turbulent, turb_jobs)}
     lines = ["# BHOSM's calm-air oscillation against its tracking (`scripts/limit_cycle_tradeoff.py`)", "",

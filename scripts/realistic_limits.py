@@ -16,10 +16,11 @@ from __future__ import annotations
 import argparse
 import math
 import time
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 from _docs import emit  # scripts/_docs.py (the script's folder is on sys.path)
+
+from aardock.parallel import process_pool
 
 SEED0 = 6000
 CASES = ("case1-light-real", "case2-moderate-real")
@@ -107,7 +108,7 @@ def main():
     a = ap.parse_args()
     t0 = time.perf_counter()
     jobs = [(c, lab, upd, a.seeds) for c in CASES for lab, upd in VARIANTS]
-    with ProcessPoolExecutor(a.workers) as ex:
+    with process_pool(a.workers) as ex:
         res = {(c, lab): (r, pp) for c, lab, r, pp in ex.map(_job, jobs)}
     lines = ["# What limits BHOSM in the realistic world (`scripts/realistic_limits.py`)", "",
              "Generated; do not edit by hand. The tuned realistic BHOSM "

@@ -21,11 +21,12 @@ from __future__ import annotations
 import argparse
 import math
 import time
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 from _docs import emit  # scripts/_docs.py (the script's folder is on sys.path)
 from limit_cycle_tradeoff import mcnemar_p
+
+from aardock.parallel import process_pool
 
 SEED0 = 8000
 R0 = 0.3
@@ -66,7 +67,7 @@ def main():
     chunks = [seeds[i::a.workers] for i in range(a.workers)]
     jobs = [(c, s, tau, ch) for c in CONTROLLERS for s in SCENARIOS for tau in TAUS for ch in chunks]
     res: dict = {}
-    with ProcessPoolExecutor(a.workers) as ex:
+    with process_pool(a.workers) as ex:
         for c, s, tau, out in ex.map(_runs, jobs):
             res.setdefault((c, s, tau), []).extend(out)
     lines = ["# The pre-contact station aligned with the drogue (`scripts/station_alignment.py`)", "",

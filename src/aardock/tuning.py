@@ -48,12 +48,12 @@ from __future__ import annotations
 
 import math
 import time
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
 from .io.scenario import Scenario, load_scenario
+from .parallel import process_pool
 
 MAX_BUDGET = 5000
 MAX_TRAIN_RUNS = 2000
@@ -297,7 +297,7 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
     study.enqueue_trial({k: v[0] for k, v in space.items() if v[0] != 0.0 or _is_int(base, k)})
     parts: dict[int, dict] = {}
     trial_params: dict[int, dict] = {}
-    pool = ProcessPoolExecutor(workers) if workers > 1 else None
+    pool = process_pool(workers) if workers > 1 else None
     try:
         def objective(trial):
             params = {}
