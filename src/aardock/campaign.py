@@ -66,6 +66,7 @@ from pydantic import BaseModel, ConfigDict, Field, StrictFloat, StrictStr, Valid
 from .io.paths import check_output_dir, inside, output_dir, safe_name
 from .io.paths import write_text as _write_text
 from .io.scenario import Scenario, load_scenario
+from .parallel import one_blas_thread
 from .preflight import check_controllers, check_flight_condition
 from .receiver.aircraft import AERO_NAMES
 
@@ -713,6 +714,48 @@ def _clear_campaign(out_dir: Path) -> None:
             p.unlink()
 
 
+def _fly(base, disp, todo, controllers, workers, scheduler, scheduler_timeout_s, seed, batch, mode, out_dir,
+         already, progress) -> None:
+    """Fly the runs of todo on the cluster, writing each batch's rows as a table part."""
+    n_failed = 0
+    client, cluster = _client(workers, scheduler, scheduler_timeout_s)
+    try:
+        # warm the numba cache once, in this process, before any worker compiles
+        from .sim import simulate
+
+        dt = base.timing.dt_s
+        n = max(4, round(2.0 / dt))  # about 2 s, a whole number of steps
+        short = base.with_updates(timing={"duration_s": n * dt, "track_start_s": n * dt / 2,
+                                          "metrics_start_s": n * dt / 2})
+        for kind in controllers:
+            simulate(short, kind, log_controller=False)
+        hose_state = settled_hose(base)
+        batches = [todo[i:i + batch] for i in range(0, len(todo), batch)]
+        from dask.distributed import as_completed
+
+        bj, dj = base.model_dump_json(), disp.model_dump_json()
+        futs = {client.submit(run_batch, bj, dj, seed, b, hose_state, mode, pure=False): b
+                for b in batches}
+        bar = _Progress(len(todo), already, progress)
+        n_done = 0
+        for fut in as_completed(futs):
+            jobs = futs[fut]
+            try:
+                rows = fut.result()
+            except Exception as exc:  # noqa: BLE001 - the worker failed: rows with the reason
+                rows = [_failed_row(k, kind, {}, "worker", exc) for k, kind in jobs]
+                if mode == "dock":
+                    rows = [{**r, **_dock_columns(None, base)} for r in rows]
+            _write_part(out_dir, rows)
+            n_done += len(rows)
+            n_failed += sum(r["status"] == "failed" for r in rows)
+            bar.update(n_done, n_failed)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
 def run_campaign(scenario: str | Scenario, runs: int, controllers=("bhosm", "flc"), workers: int = 2,
                  scheduler: str | None = None, dispersions: str | Path | None = None,
                  out_dir: str | Path = "campaign", seed: int = 0, batch: int = 10,
@@ -782,48 +825,14 @@ def run_campaign(scenario: str | Scenario, runs: int, controllers=("bhosm", "flc
     if max_runs_this_call is not None:
         todo = todo[:max_runs_this_call]
     t_start = time.perf_counter()
-    n_failed = 0
     if todo and progress:
         where = f"scheduler {scheduler}" if scheduler else f"{workers} local worker(s)"
         print(f"campaign {base.name}: {len(todo)} run(s) to do" + (f", {already} already in the table" if already
               else "") + f", on {where}", file=sys.stderr, flush=True)
     if todo:
-        client, cluster = _client(workers, scheduler, scheduler_timeout_s)
-        try:
-            # warm the numba cache once, in this process, before any worker compiles
-            from .sim import simulate
-
-            dt = base.timing.dt_s
-            n = max(4, round(2.0 / dt))  # about 2 s, a whole number of steps
-            short = base.with_updates(timing={"duration_s": n * dt, "track_start_s": n * dt / 2,
-                                              "metrics_start_s": n * dt / 2})
-            for kind in controllers:
-                simulate(short, kind, log_controller=False)
-            hose_state = settled_hose(base)
-            batches = [todo[i:i + batch] for i in range(0, len(todo), batch)]
-            from dask.distributed import as_completed
-
-            bj, dj = base.model_dump_json(), disp.model_dump_json()
-            futs = {client.submit(run_batch, bj, dj, seed, b, hose_state, mode, pure=False): b
-                    for b in batches}
-            bar = _Progress(len(todo), already, progress)
-            n_done = 0
-            for fut in as_completed(futs):
-                jobs = futs[fut]
-                try:
-                    rows = fut.result()
-                except Exception as exc:  # noqa: BLE001 - the worker failed: rows with the reason
-                    rows = [_failed_row(k, kind, {}, "worker", exc) for k, kind in jobs]
-                    if mode == "dock":
-                        rows = [{**r, **_dock_columns(None, base)} for r in rows]
-                _write_part(out_dir, rows)
-                n_done += len(rows)
-                n_failed += sum(r["status"] == "failed" for r in rows)
-                bar.update(n_done, n_failed)
-        finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
+        with one_blas_thread():
+            _fly(base, disp, todo, controllers, workers, scheduler, scheduler_timeout_s, seed, batch, mode,
+                 out_dir, already, progress)
     df = read_table(out_dir)
     sel, note = select_runs(df, runs, controllers)
     if mode == "dock":

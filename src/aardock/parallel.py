@@ -14,6 +14,7 @@ OpenBLAS was loaded before the fork.
 from __future__ import annotations
 
 from concurrent.futures import ProcessPoolExecutor
+from contextlib import contextmanager
 
 
 def single_blas_thread() -> None:
@@ -38,3 +39,18 @@ def single_blas_thread() -> None:
 def process_pool(workers: int) -> ProcessPoolExecutor:
     """A process pool whose workers run one BLAS thread each (module docstring)."""
     return ProcessPoolExecutor(workers, initializer=single_blas_thread)
+
+
+@contextmanager
+def one_blas_thread():
+    """This process's BLAS pools limited to one thread inside the block and restored after it:
+    the process that drives a campaign (Dask client and, on a local cluster, scheduler) makes
+    BLAS calls of its own (warm-up runs, the settled hose), whose idle threads would otherwise
+    spin beside the workers. Measured on 2 cores (``benchmarks/bench_campaign.py``): 2 workers
+    against 1, 1.64-1.67 without it, 1.75-1.86 with the whole process limited."""
+    import numpy  # noqa: F401
+    import scipy.linalg  # noqa: F401
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(limits=1):
+        yield
