@@ -393,7 +393,7 @@ def test_backstepping_cross_terms_make_the_lyapunov_function_decrease(e1, e2, H1
     de0 = A0 @ e_bad
     dV0 = w1 * e_bad[0] * de0[0] + w2 * e_bad[1] * de0[1]
     assert dV0 == pytest.approx(w1 * (1.0 / (4.0 * H2) - H1), rel=1e-9, abs=1e-12)
-    if 4.0 * H1 * H2 < 1.0:
+    if 4.0 * H1 * H2 < 1.0 - 1e-9:  # (at 4 H1 H2 = 1 - 2e-16, dV0 ~ 1e-15 rounds to 0)
         assert dV0 > 0.0
 
 
