@@ -87,14 +87,13 @@ def free_gains(scn: Scenario, controller: str) -> list[tuple[str, str]]:
 
 
 def _start_value(scn: Scenario, section: str, field: str):
-    """The value a tuner starts a gain from: the field's own, or for a field left unset whose
-    value another gain defines, that value (ADRC's w_c: the H gain of its loop)."""
-    v = getattr(getattr(scn.controller, section), field)
-    if v is None and section == "adrc" and field.startswith("wc"):
-        from .control.adrc import LOOPS, bandwidths
-
-        return bandwidths(scn)[0][LOOPS.index(field[2:])]
-    return v
+    """The value a tuner starts a gain from: the field's own, or for a field left unset, the
+    value its section says it takes (the section's ``tuning_start(scn, field)``, if it has one;
+    ADRC's w_c: the H gain of its loop)."""
+    model = getattr(scn.controller, section)
+    v = getattr(model, field)
+    start = getattr(model, "tuning_start", None)
+    return start(scn, field) if v is None and start is not None else v
 
 
 def _field_bounds(model, field: str) -> tuple[float, float]:

@@ -49,6 +49,16 @@ class AdrcGains(StrictModel):
     # observer at least as fast as the loop it serves, <= 20 is far beyond the rule
     wo_ratio: float = Field(4.0, ge=1, le=20, **_F)
 
+    def tuning_start(self, scn, field: str):
+        """The value an unset field takes in scenario scn (what a tuner starts it from): a w_c the
+        H gain of its loop (``control.adrc.bandwidths``); None for a w_o, which stays
+        wo_ratio * w_c."""
+        if not field.startswith("wc"):
+            return None
+        from .adrc import bandwidths
+
+        return bandwidths(scn)[0][LOOPS.index(field[2:])]
+
     @field_validator("wo_ratio")
     @classmethod
     def _derived_wo_bounded(cls, v, info):
