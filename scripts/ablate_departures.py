@@ -6,14 +6,14 @@ same turbulence seeds, and compare success and R_max seed by seed with the shipp
 
 World: the paper's (idealised) world, scenarios case1-light and case2-moderate, BHOSM and FLC
 (both fly the shared cascade, so every departure touches both); and the realistic world for the
-command filter on the tuned BHOSM (case1-light-real, case2-moderate-real). Turbulence seeds 5000 .. 5000 +
-seeds - 1: disjoint from the tuning (campaign seed 1000) and evaluation (campaign seed 2026)
-draws, which use campaign-derived seeds. A departure is *kept* if reverting it makes BHOSM
-worse in at least one case by a paired sign test on R_max (two-sided p < 0.05) and not
-significantly better in the other. One that reverting makes better in turbulence is still kept,
-and called "mixed", if reverting it raises BHOSM's calm-air aileron peak to peak or R_max by a
-quarter or more (one deterministic calm-air run; with turbulence off both cases fly the same
-run, so it is made once, in case1-light); otherwise the table says "not shown to help". No
+command filter and the drogue-rate source on the tuned BHOSM (case1-light-real, case2-moderate-
+real). Turbulence seeds 5000 .. 5000 + seeds - 1: disjoint from the tuning (campaign seed 1000)
+and evaluation (campaign seed 2026) draws, which use campaign-derived seeds. A departure is *kept*
+if reverting it makes BHOSM worse in at least one case by a paired sign test on R_max (two-sided p
+< 0.05) and not significantly better in the other. One that reverting makes better in turbulence
+is still kept, and called "mixed", if reverting it raises BHOSM's calm-air aileron peak to peak or
+R_max by a quarter or more (one deterministic calm-air run; with turbulence off both cases fly the
+same run, so it is made once, in case1-light); otherwise the table says "not shown to help". No
 correction for the number of tests is made: read p values near 0.05 as weak.
 --write puts the table into docs/ABLATIONS.md (generated; do not edit by hand).
 """
@@ -51,12 +51,13 @@ DEPARTURES = (
     ("H3 = 3", "Table 1 attitude gain", {"H3": 3.0}),
     ("observer not substepped", "observers at the controller step", {"observer_substeps": 1}),
 )
-# realistic world: the tuned BHOSM set with and without the command filter (issue 10 item 3)
+# realistic world: the tuned BHOSM set with the command filter on, and with the paper's TD drogue rate (issue 10 item 3)
 REAL_CASES = ("case1-light-real", "case2-moderate-real")
 REAL_TUNED = "case2-moderate-real-bhosm-tuned"
 REAL_VARIANTS = (
     ("tuned (command filter off)", {}),
     ("tuned + command filter", {"command_filter": True}),
+    ("tuned, drogue rate from the TD (the paper)", {"drogue_rate": "td"}),
 )
 
 
@@ -202,12 +203,14 @@ def main():
         for lab, _, _ in DEPARTURES:
             r, pp = calm[(CALM_CASE, k, lab)]
             lines.append(f"| {lab} | {k} | {r:.3f} | {pp:.2f} |")
-    lines += ["", "## Realistic world: the command filter on the tuned BHOSM", "",
+    lines += ["", "## Realistic world: the command filter and the drogue rate on the tuned BHOSM", "",
               f"The `{REAL_TUNED}` controller section flown in each realistic scenario (as in "
-              "docs/REPRODUCTION.md section 9), same seeds, with and without "
-              "`command_filter` (magnitude- and rate-limited surface commands with Farrell's "
-              "compensating signals).", "",
-              "| variant | case | success | median R_max (m) | diverged | worse / better than off | p |",
+              "docs/REPRODUCTION.md section 9), same seeds, as tuned (command filter off, drogue "
+              "command position and rate from the navigation filter), with `command_filter` on "
+              "(magnitude- and rate-limited surface commands with Farrell's compensating signals), and "
+              "with `drogue_rate = \"td\"` (the paper: Han's TD differentiates the filtered drogue "
+              "position).", "",
+              "| variant | case | success | median R_max (m) | diverged | worse / better than tuned | p |",
               "|---|---|---|---|---|---|---|"]
     for c in REAL_CASES:
         ref = res[(c, "bhosm", REAL_VARIANTS[0][0])]

@@ -293,6 +293,7 @@ def files(tmp_path_factory):
     (d / "evil.toml").write_text('base = "case1-light"\nname = "../evil"\n')
     (d / "rev.toml").write_text("[dispersions]\ntanker_mass_kg = [120000.0, 70000.0]\n")
     (d / "big.toml").write_text("[dispersions]\nturbulence_sigma_mps = [0.5, 300.0]\n")
+    (d / "navrate.toml").write_text('base = "case1-light"\n[controller.gains]\ndrogue_rate = "navigation"\n')
     return d
 
 
@@ -346,6 +347,8 @@ BAD_LINES = [
     ("unknown-scenario", ["run", "case9", "--out", "{d}/o6"], ["unknown scenario 'case9'", "case1-light"], 2),
     ("binary-scenario-file", ["run", "{d}/junk.toml", "--out", "{d}/o6"], ["junk.toml", "not valid TOML"], 2),
     ("binary-file-not-toml", ["scenario", "check", "{d}/junk.bin"], ["junk.bin", ".toml"], 2),
+    ("drogue-rate-without-filter", ["run", "{d}/navrate.toml", "--out", "{d}/o6"],
+     ["drogue_rate", "navigation.filter = 'kalman'"], 2),
     ("missing-scenario-file", ["run", "{d}/missing.toml", "--out", "{d}/o6"], ["missing.toml", "does not exist"], 2),
     ("scenario-name-traversal", ["run", "{d}/evil.toml", "--out", "{d}/o6"], ["evil.toml", "name"], 2),
     ("binary-run-file", ["plot", "{d}/junk.nc"], ["junk.nc", "not a readable netCDF"], 2),

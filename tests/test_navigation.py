@@ -150,6 +150,69 @@ def test_exact_samples_give_the_truth_at_any_latency(pos_delay_s, rel_delay_s):
     np.testing.assert_allclose(est_drogue[100:], drogue[100:], atol=1e-6)
 
 
+def test_the_drogue_velocity_estimate_converges_to_the_truth_and_lags_a_sinusoid_as_the_filter_says():
+    """The filter's second state, handed to the controllers as ``drogue_vel_ned``.
+
+    (a) A drogue drifting off the receiver at a constant 0.3 m/s right and 0.2 m/s up, exact
+    samples 3 steps late: the constant-velocity model holds exactly, so the estimate converges
+    to the true velocity (the error decays as the closed-loop filter's eigenvalues say).
+    (b) A drogue swinging sideways, a sin(w t): in steady state the estimate is the true
+    velocity through the filter's own transfer function. Independent computation: the
+    steady-state Kalman gain from the discrete Riccati equation (``steady_state_gain``) and the
+    frequency response of x_k = (I - K H) F x_(k-1) + K z_k at w."""
+    scn = _scn(ins_position={"noise": [0.0] * 3, "bias": [0.0] * 3, "bias_walk": [0.0] * 3,
+                             "delay_s": 0.02, "rate_hz": None},
+               relative_navigation={"noise": [0.02] * 3, "bias": [0.0] * 3, "bias_walk": [0.0] * 3,
+                                    "noise_per_m": 0.0, "delay_s": 0.06, "rate_hz": None})
+    p = navigation_params(scn, DT, np.zeros(3))
+    vel = np.array([200.0, 1.5, -0.4])
+    n = 3000
+    t = np.arange(n) * DT
+    for case in ("drift", "swing"):
+        amp, w = 0.5, 2.0
+        if case == "drift":
+            rel_v = np.array([0.0, 0.3, -0.2])
+            rel = np.array([12.0, 0.5, -0.3]) + t[:, None] * rel_v
+            true_v = np.tile(vel + rel_v, (n, 1))
+        else:
+            rel = np.tile([12.0, 0.5, -0.3], (n, 1))
+            rel[:, 1] += amp * np.sin(w * t)
+            true_v = np.tile(vel, (n, 1))
+            true_v[:, 1] += amp * w * np.cos(w * t)
+        cg = t[:, None] * vel + [0.0, 0.0, -7000.0]
+        drogue = cg + rel
+        s, m, out = new_navigation_state(), np.zeros(1, MEASUREMENT), np.zeros(1, MEASUREMENT)
+        m[0]["attitude_quat"] = [1.0, 0.0, 0.0, 0.0]
+        est_v = np.zeros((n, 3))
+        for k in range(n):
+            j = max(0, k - 1)   # INS position 1 step late
+            r = max(0, k - 3)   # relative navigation 3 steps late
+            m[0]["position_ned"] = cg[j]
+            m[0]["velocity_body"] = m[0]["velocity_ned"] = vel
+            m[0]["drogue_rel_ned"] = drogue[r] - cg[r]
+            navigate(p[0], s[0], m[0], out[0])
+            est_v[k] = out[0]["drogue_vel_ned"]
+        if case == "drift":
+            np.testing.assert_allclose(est_v[-500:], true_v[-500:], rtol=0, atol=1e-6)
+            continue
+        # steady-state response of the one-axis filter to a measurement a sin(w t) (latency
+        # compensated, so the measurement at t is the drogue at t in the model)
+        tau, sig = 3 * DT, p[0]["rel_sigma_m"][1]
+        P = steady_state_gain(DT, p[0]["accel_psd"], sig, tau)  # a-priori covariance
+        F = np.array([[1.0, DT], [0.0, 1.0]])
+        H = np.array([[1.0, -tau]])
+        K = P @ H.T / (H @ P @ H.T + sig * sig)
+        A = (np.eye(2) - K @ H) @ F
+        zz = np.exp(1j * w * DT)
+        # x_k = A x_(k-1) + K z_k  ->  X = (I - A z^-1)^-1 K Z; the sample at step k is the drogue
+        # at k - 3 moved forward by the model (H), i.e. Z = amp e^{-3 i w dt} per unit drogue swing
+        G = np.linalg.solve(np.eye(2) - A / zz, K)[1, 0] * np.exp(-1j * w * tau)
+        expect = 1.5 + amp * np.abs(G) * np.sin(w * t + np.angle(G))
+        np.testing.assert_allclose(est_v[-1000:, 1], expect[-1000:], rtol=0, atol=1e-3)
+        # and the lag it has is a fraction of the swing: the estimate is worth using
+        assert np.max(np.abs(est_v[-1000:, 1] - true_v[-1000:, 1])) < 0.3 * amp * w
+
+
 # ---- pre-contact station alignment (navigation.align_station) --------------------------------
 def _align_params(tau, probe=(0.0, 0.0, 0.0)):
     scn = load_scenario("case1-light").with_updates(navigation={"station_align_tau_s": tau})

@@ -75,6 +75,7 @@ CASCADE_PARAM_FIELDS = (
     Field("observer_phi", (N_LOOP,), "loop", "observer boundary layers (0: plain super-twisting)"),
     Field("t2_min_rad", (), "rad", "floor of t2* (-1e9: none)"),
     Field("probe_arm_tau_s", (), "s", "low-pass time constant of R_IB p_bp in eq 12"),
+    Field("drogue_rate_nav", (), "1", "1: drogue command position and rate from the navigation filter; 0: TD"),
     Field("cf_on", (), "1", "1: command-filtered back-stepping at the surfaces"),
     Field("cf_lo", (3,), "rad", "surface command lower limits known to the command filter"),
     Field("cf_hi", (3,), "rad", "surface command upper limits known to the command filter"),
@@ -125,6 +126,7 @@ CASCADE_STATE_FIELDS = (
     Field("racc", (2,), "", "TD speed factors of the reference chain"),
     Field("yz_target", (2,), "m", "CG y-z command used this step"),
     Field("yz_ref", (2,), "m", "drogue-based CG command (eq 12)"),
+    Field("yz_ref_rate", (2,), "m/s", "rate of yz_ref from the navigation filter's drogue velocity"),
     Field("work64", (64,), "", "scratch of the model's lumped terms"),
     Field("fs_model", (), "", "flight state scratch of the model's lumped terms", FLIGHT_STATE),
 )
@@ -172,6 +174,7 @@ def cascade_params(record, scn, dt_s: float) -> None:
     record["r_acc"], record["r_jerk"] = g.r_acc, g.r_jerk
     record["t2_min_rad"] = -1e9 if g.t2_min_deg is None else math.radians(g.t2_min_deg)
     record["probe_arm_tau_s"] = g.probe_arm_tau_s
+    record["drogue_rate_nav"] = 1.0 if g.drogue_rate == "navigation" else 0.0
     record["cf_on"] = 1.0 if g.command_filter else 0.0
     record["cf_gain"] = g.cf_gain_radps
     if g.command_filter:
@@ -250,17 +253,22 @@ def docking_reference(p, s, meas, ac, tracking, station_yz):
     """Eq 12: CG command = drogue - R_IB p_bp, with R_IB p_bp low-passed (time constant
     probe_arm_tau_s; 0 = the arm at the start of the run, held). The drogue comes from the relative-navigation
     measurement (drogue minus probe tip) and the probe from the measured position and attitude.
-    Before tracking the command is the pre-contact station. Fills s.yz_ref and s.yz_target.
+    Before tracking the command is the pre-contact station. Fills s.yz_ref and s.yz_target, and
+    s.yz_ref_rate = v_drogue - d(arm_lp)/dt from the navigation filter's drogue velocity (the
+    low-pass's own rate: (arm - arm_lp) / tau; 0 for a held arm).
     """
     C = s.C
     for i in range(2):
         j = 1 + i
         arm = C[j, 0] * ac.probe_body_m[0] + C[j, 1] * ac.probe_body_m[1] + C[j, 2] * ac.probe_body_m[2]
+        arm_rate = 0.0
         if p.probe_arm_tau_s > 0.0:
             kf = p.dt_s / (p.probe_arm_tau_s + p.dt_s)
             s.probe_arm_yz[i] += kf * (arm - s.probe_arm_yz[i])
+            arm_rate = (arm - s.probe_arm_yz[i]) / p.probe_arm_tau_s
         drogue = s.xm[j] + arm + meas.drogue_rel_ned[j]
         s.yz_ref[i] = drogue - s.probe_arm_yz[i]
+        s.yz_ref_rate[i] = meas.drogue_vel_ned[j] - arm_rate
         s.yz_target[i] = s.yz_ref[i] if tracking else station_yz[i]
 
 
@@ -372,7 +380,13 @@ def outer_loops(p, s, tracking, vk_ref, rho, ac, cross, u_out, out):
             rj2[i] = 0.0
     racc = s.racc
     racc[0], racc[1] = p.r_acc, p.r_acc
-    td_step(ra1, ra2, td2[1:3], racc, h, h0r)
+    if p.drogue_rate_nav != 0.0:
+        if first:
+            for i in range(2):
+                ra1[i] = s.yz_ref_rate[i]
+        td_step(ra1, ra2, s.yz_ref_rate, racc, h, h0r)
+    else:
+        td_step(ra1, ra2, td2[1:3], racc, h, h0r)
     racc[0], racc[1] = p.r_jerk, p.r_jerk
     td_step(rj1, rj2, ra2, racc, h, h0r)
     acc_y, acc_z = 0.0, 0.0
@@ -385,6 +399,9 @@ def outer_loops(p, s, tracking, vk_ref, rho, ac, cross, u_out, out):
     pos_y, pos_z = td1[1], td1[2]
     if not filtered:
         pos_y, pos_z = cmd[1], cmd[2]
+    if p.drogue_rate_nav != 0.0:  # the navigation filter's drogue state, without the TD's lag
+        pos_y, pos_z = cmd[1], cmd[2]
+        vel_y, vel_z = s.yz_ref_rate[0], s.yz_ref_rate[1]
     if not tracking:  # hold the station: fixed command, no feedforward
         pos_y, pos_z = s.yz_target[0], s.yz_target[1]
         vel_y, vel_z, acc_y, acc_z, jrk_y, jrk_z = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0

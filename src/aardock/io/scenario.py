@@ -190,6 +190,10 @@ class Gains(StrictModel):
     observer_substeps: StrictInt = Field(1, ge=1, le=100)
     probe_arm_tau_s: float = Field(2.0, ge=0, le=100, **_F)  # low-pass of R_IB p_bp in eq 12
     ref_order: StrictInt = Field(0, ge=0, le=2)  # drogue acc (1) and jerk (2) fed forward
+    # where the drogue command's position and velocity come from: "td" (the paper: Han's TD on
+    # the eq-12 command) or "navigation" (the navigation filter's drogue position and velocity
+    # through eq 12, no TD lag on top of the filter's; needs [navigation] filter = "kalman")
+    drogue_rate: Literal["td", "navigation"] = "td"
     r_acc: float = Field(50.0, gt=0, le=100000, **_F)  # TD speed factor, acceleration stage [m/s^3]
     r_jerk: float = Field(500.0, gt=0, le=1e+06, **_F)  # TD speed factor, jerk stage [m/s^4]
     td_h0_ref_factor: float | None = Field(None, gt=0, le=100, **_F)  # drogue TD chain h0/h (None: td_h0_factor)
@@ -353,6 +357,9 @@ class Scenario(StrictModel):
             raise ValueError(f"navigation.filter = {self.navigation.filter!r} runs at every step: it needs "
                              f"controller.rate_hz = {1 / dt:g} (1 / timing.dt_s) or unset, got "
                              f"{self.controller.rate_hz}")
+        if self.controller.gains.drogue_rate == "navigation" and self.navigation.filter != "kalman":
+            raise ValueError("controller.gains.drogue_rate = 'navigation' needs navigation.filter = 'kalman' "
+                             f"(no sensor measures the drogue's velocity), got {self.navigation.filter!r}")
         n = self.controller.computation_delay_s / dt
         if abs(n - round(n)) > 1e-6:
             raise ValueError(f"controller.computation_delay_s = {self.controller.computation_delay_s} must be "

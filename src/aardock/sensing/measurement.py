@@ -31,6 +31,8 @@ MEASUREMENT_FIELDS = (
     Field("beta_rad", (), "rad", "air data: sideslip"),
     Field("drogue_rel_ned", (3,), "m", "relative navigation: drogue centre minus probe tip, NED"),
     Field("wind_estimate_ned", (3,), "m/s", "wind estimated from INS and air data (derived)"),
+    Field("drogue_vel_ned", (3,), "m/s", "drogue centre velocity, NED: the navigation filter's estimate "
+          "(no sensor measures it: 0 with the filter off)"),
 )
 MEASUREMENT = dtype_of(MEASUREMENT_FIELDS)
 

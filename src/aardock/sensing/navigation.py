@@ -24,8 +24,10 @@ A relative-navigation sample taken tau = d dt ago is the drogue at t - tau, i.e.
 estimated position then plus the measured relative vector. Under the model with no noise
 x(t - tau) = F(-tau) x(t), so the sample updates the current state with H = [1, -tau] and
 R = sigma^2 (the delayed-measurement update without a state history). The controller receives
-drogue^(t) - probe^(t). The filter uses the sensors' nominal specification (latency, rate,
-noise: the scenario's ``[sensors]``), never the truth.
+drogue^(t) - probe^(t), and the filter's drogue velocity (``drogue_vel_ned``, the second state;
+a cascade controller uses it with ``[controller.gains] drogue_rate = "navigation"``). The filter
+uses the sensors' nominal specification (latency, rate, noise: the scenario's ``[sensors]``),
+never the truth.
 """
 
 from __future__ import annotations
@@ -123,6 +125,7 @@ def navigate(p, s, meas, out):
         out.position_ned[i] = meas.position_ned[i]
         out.drogue_rel_ned[i] = meas.drogue_rel_ned[i]
         out.wind_estimate_ned[i] = meas.wind_estimate_ned[i]
+        out.drogue_vel_ned[i] = meas.drogue_vel_ned[i]
     for i in range(4):
         out.attitude_quat[i] = meas.attitude_quat[i]
     out.airspeed_mps, out.alpha_rad, out.beta_rad = meas.airspeed_mps, meas.alpha_rad, meas.beta_rad
@@ -203,6 +206,7 @@ def navigate(p, s, meas, out):
         s.probe_history[k % HISTORY, i] = probe[i]
         out.position_ned[i] = s.position[i]
         out.drogue_rel_ned[i] = s.drogue[i, 0] - probe[i]
+        out.drogue_vel_ned[i] = s.drogue[i, 1]
     s.k = k + 1
 
 

@@ -1,0 +1,74 @@
+"""The drogue command's rate from the navigation filter (``[controller.gains] drogue_rate =
+"navigation"``): eq 12's CG command is y* = d - arm_lp (drogue minus the low-passed probe arm),
+so its rate is v_d - d(arm_lp)/dt. ``cascade.docking_reference`` forms it from the filter's drogue
+velocity and the low-pass's own rate; here it is checked against an independent computation, the
+central finite difference of the command y* itself over a record where the drogue moves at a
+known velocity and the receiver rolls and pitches (so the arm and its low-pass move)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from aardock.control import bhosm
+from aardock.control.cascade import docking_reference, new_state
+from aardock.io.scenario import load_scenario
+from aardock.receiver.aircraft import aircraft_params, load_aircraft
+from aardock.sensing.measurement import MEASUREMENT
+
+DT = 0.02
+
+
+def _quat(phi, theta):
+    """Body -> NED quaternion of roll phi, pitch theta (psi = 0)."""
+    cp, sp, ct, st = np.cos(phi / 2), np.sin(phi / 2), np.cos(theta / 2), np.sin(theta / 2)
+    return np.array([cp * ct, sp * ct, cp * st, -sp * st])
+
+
+@pytest.mark.parametrize("arm_tau", [2.0, 0.0])
+def test_the_command_rate_is_the_drogue_velocity_less_the_arm_low_pass_rate(arm_tau):
+    scn = load_scenario("case1-light-real").with_updates(
+        controller={"gains": {"drogue_rate": "navigation", "probe_arm_tau_s": arm_tau}})
+    p = bhosm.build_params(scn)[0]
+    ac = aircraft_params(load_aircraft(scn.receiver.aircraft))
+    s = new_state()[0]
+    m = np.zeros(1, MEASUREMENT)[0]
+    n = 600
+    t = np.arange(n) * DT
+    v_d = np.array([200.0, 0.7 + 0.4 * np.cos(0.5 * t[0]), -0.3])
+    ref, rate = np.zeros((n, 2)), np.zeros((n, 2))
+    from aardock.control.cascade import read_measurement
+
+    for k in range(n):
+        phi, theta = 0.3 * np.sin(0.8 * t[k]), 0.05 + 0.02 * np.sin(1.3 * t[k])
+        vy = 0.7 + 0.4 * np.cos(0.5 * t[k])
+        drogue = np.array([200.0 * t[k], 0.7 * t[k] + 0.8 * np.sin(0.5 * t[k]), -7000.0 - 0.3 * t[k]])
+        v_d = np.array([200.0, vy, -0.3])
+        cg = np.array([200.0 * t[k] - 15.0, 0.2 * t[k], -7001.0])
+        m["attitude_quat"] = _quat(phi, theta)
+        m["position_ned"] = cg
+        m["velocity_body"] = [200.0, 0.0, 0.0]
+        m["airspeed_mps"] = 200.0
+        read_measurement(m, s)
+        C = s["C"]
+        probe = cg + C @ np.asarray(ac["probe_body_m"])
+        m["drogue_rel_ned"] = drogue - probe
+        m["drogue_vel_ned"] = v_d
+        if k == 0:
+            s["probe_arm_yz"][:] = (C @ np.asarray(ac["probe_body_m"]))[1:]
+        docking_reference(p, s, m, ac, True, np.zeros(2))
+        ref[k], rate[k] = s["yz_ref"], s["yz_ref_rate"]
+    fd = (ref[2:] - ref[:-2]) / (2 * DT)
+    # the low-pass is backward Euler, so its rate is exact only to O(dt): 1e-2 of the arm's rate
+    # (about 0.3 m/s here) plus the central difference's O(dt^2)
+    np.testing.assert_allclose(rate[1:-1][50:], fd[50:], rtol=0, atol=3e-3)
+    vy = 0.7 + 0.4 * np.cos(0.5 * t)
+    if arm_tau == 0.0:  # a held arm: the command moves with the drogue alone
+        np.testing.assert_allclose(rate[:, 0], vy, rtol=0, atol=1e-12)
+    else:  # the arm's low-pass term matters here: leaving it out would fail the check above
+        assert np.max(np.abs(rate[50:, 0] - vy[50:])) > 10 * 3e-3
+
+
+def test_navigation_rate_needs_the_filter():
+    with pytest.raises(ValueError, match="drogue_rate = 'navigation' needs navigation.filter = 'kalman'"):
+        load_scenario("case1-light").with_updates(controller={"gains": {"drogue_rate": "navigation"}})
