@@ -4,7 +4,7 @@ against 1 (measured on a smaller campaign of the same runs), beside the machine'
 for it: the same runs in one process alone against two processes at once, without Dask (what
 two cores give this loop here; no scheduler can do better).
 
-    PYTHONPATH=src python benchmarks/bench_campaign.py [--runs 1000] [--ratio-runs 100]
+    PYTHONPATH=src python benchmarks/bench_campaign.py [--runs 1000] [--ratio-runs 250]
 """
 
 from __future__ import annotations
@@ -53,7 +53,7 @@ def machine_ceiling(n=40):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--runs", type=int, default=1000)
-    ap.add_argument("--ratio-runs", type=int, default=100)
+    ap.add_argument("--ratio-runs", type=int, default=250)
     ap.add_argument("--batch", type=int, default=20, help="runs per Dask task")
     ap.add_argument("--skip-ratio", action="store_true", help="only the full campaign")
     a = ap.parse_args()
@@ -65,6 +65,7 @@ def main():
         c1, c2 = machine_ceiling()
         print(f"machine ceiling (no Dask): 40 runs in 1 process {c1:.1f} s, 40 runs in each of 2 processes "
               f"at once {c2:.1f} s; throughput ratio 2/1 = {2 * c1 / c2:.2f}")
+        timed(1, 1, f"{d}/warm")  # this process's imports and numba cache, paid before any timing
         s1, _ = timed(1, 1, f"{d}/s1")  # start-up and one run per controller
         s2, _ = timed(1, 2, f"{d}/s2")
         t1, _ = timed(a.ratio_runs, 1, f"{d}/w1")

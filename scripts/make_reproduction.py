@@ -69,7 +69,10 @@ def claims_section(cases, real_cases, claims, calm, paper_runs, real_runs) -> li
          "(`data/sensors/realistic-receiver.toml`: noise, bias, bias walk, lags, latency, update "
          "rates; the wind is estimated from the sensors), Roskam's alpha-dot and speed "
          "derivatives in the truth plant, a 50 Hz controller with one frame (20 ms) of "
-         "computation delay; `*-mil-real` at the MIL-F-8785C intensities. "
+         "computation delay, the shared navigation filter between the sensors and every "
+         "controller (the pre-contact station aligned with the drogue as the receiver sees it, and "
+         "the cascade's drogue command position and rate taken from the filter's drogue state); "
+         "`*-mil-real` at the MIL-F-8785C intensities. "
          f"{paper_runs} runs per controller in the paper's world and {real_runs} in the realistic "
          "world, campaign seed 2026 (the same turbulence seeds for both controllers); rate "
          "(successes/runs) [Wilson 95 %].", "",
@@ -193,6 +196,64 @@ def comparison_section(cmp: dict, runs: int) -> list[str]:
     if len(L) == 5:
         L.append("| - | - | - | no tuned sets shipped yet (run scripts/tune_all.py) | | | | | | |")
     L.append("")
+    L += targets_section(cmp)
+    return L
+
+
+# the issue's numbers for BHOSM in the realistic world: (scenario, minimum success rate)
+SUCCESS_TARGETS = (("case1-light-real", 0.95), ("case2-moderate-real", 0.90))
+CALM_AILERON_TARGET_DEG = 0.5
+
+
+def targets_section(cmp: dict) -> list[str]:
+    """The realistic-world numbers asked of BHOSM, each against what section 9 measured; and
+    BHOSM against every tuned baseline per scenario (Wilson intervals disjoint or not)."""
+    def get(sname, c):
+        return cmp.get(("realistic", sname, c))
+
+    if get("case1-light-real", "bhosm") is None:
+        return []
+
+    def rate(s):
+        return f"{s['success_rate']:.3f} [{s['wilson95'][0]:.3f}, {s['wilson95'][1]:.3f}]"
+
+    L = ["### Against the numbers asked of BHOSM (realistic world; generated from the table above)", ""]
+    for sname, floor in SUCCESS_TARGETS:
+        s = get(sname, "bhosm")
+        if s is not None:
+            ok = "reached" if s["success_rate"] >= floor else "**not reached**"
+            L.append(f"- success >= {floor:.0%} in `{sname}`: {rate(s)}: {ok}.")
+    s = get("case1-light-mil-real", "bhosm")
+    if s is not None:
+        L.append(f"- no divergence in `case1-light-mil-real`: {s['diverged']} of {s['runs']} diverged: "
+                 f"{'reached' if s['diverged'] == 0 else '**not reached**'}.")
+    m = cmp.get(("realistic", "calm", "bhosm"), {})
+    pp = m.get("aileron_pp_deg")
+    if pp is not None:
+        ok = "reached" if pp <= CALM_AILERON_TARGET_DEG else "**not reached**"
+        L.append(f"- calm-air (`still-air-real`) aileron peak to peak <= {CALM_AILERON_TARGET_DEG} deg over the "
+                 f"metrics window: {pp:.2f} deg: {ok}.")
+    for (world, sname, c), s in cmp.items():
+        if world != "realistic" or sname == "calm" or c == "bhosm" or get(sname, "bhosm") is None:
+            continue
+        b = get(sname, "bhosm")
+        if b["wilson95"][0] > s["wilson95"][1]:
+            verdict = "BHOSM higher (intervals disjoint)"
+        elif b["wilson95"][1] < s["wilson95"][0]:
+            verdict = "**BHOSM lower** (intervals disjoint)"
+        else:
+            verdict = "no difference shown (intervals overlap)"
+        L.append(f"- `{sname}`, BHOSM {rate(b)} against {c.upper()} {rate(s)}: {verdict}.")
+    ref = cmp.get(("paper", "case2-moderate", "bhosm"))
+    L += ["", "What limits them is measured elsewhere: `docs/REALISTIC-LIMITS.md` makes each imperfection "
+          "of the realistic world ideal in turn (the relative navigation's noise, bias and latency decide "
+          "`case1-light-real`), `docs/LIMIT-CYCLE.md` measures the calm-air oscillation against its "
+          "remedies, and the drogue's demanded acceleration against the receiver's is in "
+          "`docs/REALISTIC-LIMITS.md`."
+          + (f" In the paper's world, with every actuator, sensor and delay ideal, the tuned BHOSM docks "
+             f"{rate(ref)} of `case2-moderate` runs (table above): the case-2 realistic target of "
+             f"{SUCCESS_TARGETS[1][1]:.0%} is above what the method reaches there with nothing imperfect."
+             if ref and ref["wilson95"][1] < SUCCESS_TARGETS[1][1] else ""), ""]
     return L
 
 

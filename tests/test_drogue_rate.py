@@ -72,3 +72,23 @@ def test_the_command_rate_is_the_drogue_velocity_less_the_arm_low_pass_rate(arm_
 def test_navigation_rate_needs_the_filter():
     with pytest.raises(ValueError, match="drogue_rate = 'navigation' needs navigation.filter = 'kalman'"):
         load_scenario("case1-light").with_updates(controller={"gains": {"drogue_rate": "navigation"}})
+
+
+def test_the_loop_takes_the_filter_rate_while_tracking_and_nothing_changes_before():
+    """The wiring, closed loop (realistic world, calm air): the option reaches the parameter
+    record; before tracking starts the station-keeping command carries no drogue rate, so the
+    two choices fly bitwise the same run; once tracking starts the X2 command (eq 14) differs."""
+    from aardock.sim import simulate
+
+    nav = load_scenario("still-air-real").with_updates(
+        timing={"duration_s": 4.0, "track_start_s": 2.0, "metrics_start_s": 2.0})
+    td = nav.with_updates(controller={"gains": {"drogue_rate": "td"}})
+    assert bhosm.build_params(nav)[0]["drogue_rate_nav"] == 1.0
+    assert bhosm.build_params(td)[0]["drogue_rate_nav"] == 0.0
+    a, b = simulate(nav, "bhosm"), simulate(td, "bhosm")
+    t = a.column("t")
+    before, after = t < 2.0 - 1e-9, t > 2.5
+    for name in ("cmd_chi", "cmd_gamma", "u_cmd"):
+        x, y = a.column(name), b.column(name)
+        assert np.array_equal(x[before], y[before]), name
+    assert np.max(np.abs(a.column("cmd_chi")[after] - b.column("cmd_chi")[after])) > 1e-6

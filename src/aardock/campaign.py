@@ -659,7 +659,11 @@ def _client(workers: int, scheduler: str | None, timeout_s: float):
     # no dashboard: a campaign never shows it, and its web server costs start-up time and CPU
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
                            dashboard_address=None, silence_logs=40)
-    return Client(cluster), cluster
+    try:
+        return Client(cluster), cluster
+    except BaseException:
+        cluster.close()
+        raise
 
 
 # ---- the campaign ---------------------------------------------------------------------------------
@@ -714,22 +718,46 @@ def _clear_campaign(out_dir: Path) -> None:
             p.unlink()
 
 
+def _warm_up(base: Scenario, controllers) -> object:
+    """Fly a 2-s run of each controller in this process (so that the numba cache is written, or
+    read, once, before any worker compiles) and return the settled hose the runs share."""
+    from .sim import simulate
+
+    dt = base.timing.dt_s
+    n = max(4, round(2.0 / dt))  # about 2 s, a whole number of steps
+    short = base.with_updates(timing={"duration_s": n * dt, "track_start_s": n * dt / 2,
+                                      "metrics_start_s": n * dt / 2})
+    for kind in controllers:
+        simulate(short, kind, log_controller=False)
+    return settled_hose(base)
+
+
 def _fly(base, disp, todo, controllers, workers, scheduler, scheduler_timeout_s, seed, batch, mode, out_dir,
          already, progress) -> None:
-    """Fly the runs of todo on the cluster, writing each batch's rows as a table part."""
-    n_failed = 0
-    client, cluster = _client(workers, scheduler, scheduler_timeout_s)
-    try:
-        # warm the numba cache once, in this process, before any worker compiles
-        from .sim import simulate
+    """Fly the runs of todo on the cluster, writing each batch's rows as a table part.
 
-        dt = base.timing.dt_s
-        n = max(4, round(2.0 / dt))  # about 2 s, a whole number of steps
-        short = base.with_updates(timing={"duration_s": n * dt, "track_start_s": n * dt / 2,
-                                          "metrics_start_s": n * dt / 2})
-        for kind in controllers:
-            simulate(short, kind, log_controller=False)
-        hose_state = settled_hose(base)
+    The warm-up runs in a thread while the cluster starts: starting it is mostly waiting for the
+    worker processes to import, so the two overlap (no worker is given a run before both end).
+    The thread is a daemon, so an interrupt or a cluster that fails to start is not held up by a
+    warm-up still compiling."""
+    n_failed = 0
+    client = cluster = None
+    box: dict = {}
+
+    def warm():
+        try:
+            box["hose"] = _warm_up(base, controllers)
+        except BaseException as exc:  # noqa: BLE001 - re-raised in the calling thread below
+            box["error"] = exc
+
+    th = threading.Thread(target=warm, name="aardock-warm-up", daemon=True)
+    th.start()
+    try:
+        client, cluster = _client(workers, scheduler, scheduler_timeout_s)
+        th.join()
+        if "error" in box:
+            raise box["error"]
+        hose_state = box["hose"]
         batches = [todo[i:i + batch] for i in range(0, len(todo), batch)]
         from dask.distributed import as_completed
 
@@ -751,7 +779,8 @@ def _fly(base, disp, todo, controllers, workers, scheduler, scheduler_timeout_s,
             n_failed += sum(r["status"] == "failed" for r in rows)
             bar.update(n_done, n_failed)
     finally:
-        client.close()
+        if client is not None:
+            client.close()
         if cluster is not None:
             cluster.close()
 

@@ -1,6 +1,7 @@
 """The back-stepping cascade shared by BHOSM and FLC (Su et al. 2018, eqs 12-28 and 48).
 
-Loops, all with Han's TD for command derivatives and a super-twisting HOSMO for each lumped
+Loops, all with Han's TD for command derivatives (the drogue command's rate from the navigation
+filter instead with ``drogue_rate = "navigation"``) and a super-twisting HOSMO for each lumped
 disturbance (layout [Vk, y, z, chi, gamma, alpha_k, beta_k, mu, p, q, r], as PD_* of
 ``flightpath``):
 
@@ -126,7 +127,8 @@ CASCADE_STATE_FIELDS = (
     Field("racc", (2,), "", "TD speed factors of the reference chain"),
     Field("yz_target", (2,), "m", "CG y-z command used this step"),
     Field("yz_ref", (2,), "m", "drogue-based CG command (eq 12)"),
-    Field("yz_ref_rate", (2,), "m/s", "rate of yz_ref from the navigation filter's drogue velocity"),
+    Field("yz_ref_rate", (2,), "m/s", "rate of yz_ref from the navigation filter's drogue velocity "
+          "(used with drogue_rate_nav only; without the filter it holds minus the arm low-pass rate)"),
     Field("work64", (64,), "", "scratch of the model's lumped terms"),
     Field("fs_model", (), "", "flight state scratch of the model's lumped terms", FLIGHT_STATE),
 )
@@ -328,7 +330,12 @@ def outer_loops(p, s, tracking, vk_ref, rho, ac, cross, u_out, out):
     s.cmd[8:11]) and its derivative s.nu3_rate, the attitude error s.e3, B3/B4 in s, and the
     logged outputs. cross (bool) switches the back-stepping cross terms c2, c3.
 
-    Derivatives of the exogenous commands (drogue y, z and Vk*) always come from Han's TD.
+    Derivatives of the exogenous commands (drogue y, z and Vk*) come from Han's TD, except with
+    drogue_rate_nav = 1: then the drogue command's position is the eq-12 command itself (no TD
+    filtering, whatever filtered_errors says) and its rate s.yz_ref_rate, from the navigation
+    filter's drogue velocity (``docking_reference``); the acceleration and jerk TD chain then
+    runs on that rate, which steps at each relative-navigation update (so ref_order >= 1 feeds
+    those steps forward, differentiated).
     Derivatives of the inner virtual commands nu1, t*, nu3 come from their TDs
     (model_derivatives = 0, the paper) or from the model (1): each command is a known function
     of the loop errors, and each error's rate is estimated from its loop's own model,

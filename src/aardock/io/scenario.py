@@ -192,7 +192,8 @@ class Gains(StrictModel):
     ref_order: StrictInt = Field(0, ge=0, le=2)  # drogue acc (1) and jerk (2) fed forward
     # where the drogue command's position and velocity come from: "td" (the paper: Han's TD on
     # the eq-12 command) or "navigation" (the navigation filter's drogue position and velocity
-    # through eq 12, no TD lag on top of the filter's; needs [navigation] filter = "kalman")
+    # through eq 12, no TD lag on top of the filter's, and filtered_errors does not apply to the
+    # position error; needs [navigation] filter = "kalman")
     drogue_rate: Literal["td", "navigation"] = "td"
     r_acc: float = Field(50.0, gt=0, le=100000, **_F)  # TD speed factor, acceleration stage [m/s^3]
     r_jerk: float = Field(500.0, gt=0, le=1e+06, **_F)  # TD speed factor, jerk stage [m/s^4]
