@@ -30,6 +30,10 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--budget", type=int, default=40)
     ap.add_argument("--train-runs", type=int, default=20)
+    ap.add_argument("--validate-runs", type=int, default=0,
+                    help="choose each shipped set among the --validate-top best trials on these many runs of "
+                    "campaign seed 1001 (0: the best training trial)")
+    ap.add_argument("--validate-top", type=int, default=5)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--only", default=None, help="comma-separated controllers")
     ap.add_argument("--worlds", default="paper,realistic")
@@ -48,13 +52,17 @@ def main():
             only += f" --only {a.only}" if a.only else ""
             also = ALSO_TRAIN_ON[world]
             also_arg = f" --also-train-on {','.join(also)}" if also else ""
+            val = (f" --validate-runs {a.validate_runs} --validate-top {a.validate_top}" if a.validate_runs
+                   else "")
             cmd = (f"PYTHONPATH=src python scripts/tune_all.py --budget {a.budget} --train-runs "
-                   f"{a.train_runs}{only} (aardock tune {scenario} --controller {c} --budget {a.budget} "
-                   f"--train-seeds {a.train_runs} --train-seed {TRAIN_SEED}{also_arg})")
+                   f"{a.train_runs}{val}{only} (aardock tune {scenario} --controller {c} --budget {a.budget} "
+                   f"--train-seeds {a.train_runs} --train-seed {TRAIN_SEED}{also_arg}{val})")
             r = tune(scenario, c, a.budget, train_runs=a.train_runs, train_seed=TRAIN_SEED,
-                     workers=a.workers, out=out, progress=False, command=cmd, also_train_on=also)
+                     workers=a.workers, out=out, progress=False, command=cmd, also_train_on=also,
+                     validate_runs=a.validate_runs, validate_top=a.validate_top)
             summary[f"{world}/{c}"] = {"start": r["start"], "best": r["objective"], "params": r["params"],
-                                       "elapsed_s": r["elapsed_s"]}
+                                       "validation": r["validation"], "elapsed_s": r["elapsed_s"],
+                                       "trials": r["trials"], "trial_params": r["trial_params"]}
             print(f"{world} {c}: J {r['start']['J']:.4f} -> {r['objective']['J']:.4f} (success "
                   f"{r['start']['success_rate']:.2f} -> {r['objective']['success_rate']:.2f}) in "
                   f"{r['elapsed_s']:.0f} s", flush=True)

@@ -347,6 +347,8 @@ BAD_LINES = [
     ("unknown-scenario", ["run", "case9", "--out", "{d}/o6"], ["unknown scenario 'case9'", "case1-light"], 2),
     ("binary-scenario-file", ["run", "{d}/junk.toml", "--out", "{d}/o6"], ["junk.toml", "not valid TOML"], 2),
     ("binary-file-not-toml", ["scenario", "check", "{d}/junk.bin"], ["junk.bin", ".toml"], 2),
+    ("tune-negative-validate-runs", ["tune", "case1-light", "--controller", "flc", "--budget", "2",
+                                     "--validate-runs", "-1", "--out", "{d}/t.toml"], ["--validate-runs", ">= 0"], 2),
     ("drogue-rate-without-filter", ["run", "{d}/navrate.toml", "--out", "{d}/o6"],
      ["drogue_rate", "navigation.filter = 'kalman'"], 2),
     ("missing-scenario-file", ["run", "{d}/missing.toml", "--out", "{d}/o6"], ["missing.toml", "does not exist"], 2),

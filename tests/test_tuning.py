@@ -74,6 +74,8 @@ def test_held_out_campaign_seeds_are_disjoint_from_training():
     (dict(budget=0), "budget = 0 must be an integer"),
     (dict(budget=2, train_runs=0), "train_runs = 0"),
     (dict(budget=2, out="x.txt"), "must name a .toml scenario file"),
+    (dict(budget=2, validate_runs=-1), "validate_runs = -1"),
+    (dict(budget=2, validate_runs=2, validate_top=0), "validate_top = 0"),
 ])
 def test_bad_tuning_input_is_one_line(kw, msg):
     with pytest.raises(ValueError, match=msg):
@@ -181,3 +183,46 @@ def test_a_combination_the_section_rejects_is_pruned_unflown_and_never_best(monk
     assert r["trials"][1] == math.inf and r["trial_params"][1]["adrc.wc4"] == 100.0
     assert len(flown) == 1 and flown[0]["adrc.wc4"] != 100.0  # only the start was flown
     assert math.isfinite(r["objective"]["J"])
+
+
+def test_the_shipped_trial_is_chosen_on_validation_runs_among_the_best_training_trials():
+    """Step 5 of the protocol on a known table: the candidates are the `top` flown trials with
+    the lowest training J (a pruned trial never is one), the shipped one has the lowest
+    validation J, a tie goes to the lower training J."""
+    from aardock.tuning import choose_on_validation
+
+    parts = {0: {"J": 1.0}, 1: {"J": 0.5}, 2: {"J": math.inf, "rejected": "x"}, 3: {"J": 0.6}, 4: {"J": 0.7},
+             5: {"J": 0.55}}
+    params = {n: {"gains.H1": float(n)} for n in parts}
+    val = {0: 0.1, 1: 0.9, 3: 0.4, 4: 0.3, 5: 0.4}
+    flown = []
+
+    def value_of(p):
+        n = int(p["gains.H1"])
+        flown.append(n)
+        return {"J": val[n], "success_rate": 0.0}
+
+    chosen, cands = choose_on_validation(parts, params, 3, value_of)
+    assert flown == [1, 5, 3]          # the three best on training, best first; 2 was pruned
+    assert chosen == 5                 # 0.4 ties with trial 3; trial 5 has the lower training J
+    assert [c["validation_J"] for c in cands] == [0.9, 0.4, 0.4]
+    chosen, _ = choose_on_validation(parts, params, 4, value_of)
+    assert chosen == 4                 # with four candidates trial 4's validation J 0.3 wins
+    chosen, _ = choose_on_validation(parts, params, 10, value_of)
+    assert chosen == 0                 # every flown trial a candidate: the start's 0.1 wins
+    with pytest.raises(ValueError, match="no trial was flown"):
+        choose_on_validation({0: {"J": math.inf}}, {0: {}}, 3, value_of)
+
+
+def test_tuning_with_validation_ships_the_chosen_trial_and_says_so(tmp_path):
+    scn = _short()
+    r = tune(scn, "flc", budget=3, train_runs=2, workers=1, progress=False, validate_runs=2, validate_top=2,
+             out=tmp_path / "v.toml")
+    v = r["validation"]
+    assert v["seed"] == 1001 and v["runs"] == 2 and len(v["candidates"]) == 2
+    best = min(v["candidates"], key=lambda c: (c["validation_J"], c["train_J"]))
+    assert v["chosen"] == best["trial"] and r["objective"]["J"] == best["train_J"]
+    text = (tmp_path / "v.toml").read_text()
+    assert "Chosen among the 2 best trials by J on validation runs 0..1 of campaign seed 1001" in text
+    # validation seeds are disjoint from the training and the held-out (2026) seeds
+    assert disjoint_seeds(1001, 200, 2026, 500) and disjoint_seeds(1000, 200, 1001, 200)

@@ -450,7 +450,8 @@ def cmd_tune(args) -> int:
     out = tune(args.scenario, args.controller, args.budget, train_runs=args.train_seeds,
                train_seed=args.train_seed, workers=args.workers, sampler_seed=args.sampler_seed,
                out=args.out, progress=not args.quiet, command=args.command_line,
-               also_train_on=args.also_train_on.split(",") if args.also_train_on is not None else ())
+               also_train_on=args.also_train_on.split(",") if args.also_train_on is not None else (),
+               validate_runs=args.validate_runs, validate_top=args.validate_top)
 
     def human(o):
         b, s0 = o["objective"], o["start"]
@@ -831,7 +832,14 @@ def build_parser() -> argparse.ArgumentParser:
     tu.add_argument("--also-train-on", default=None,
                     help="further scenarios of the same world flown with the same training runs, pooled "
                     "into one objective (comma-separated), e.g. --also-train-on case1-light-real")
-    tu.add_argument("--train-seed", type=_int_type(0, 2**31 - 1), default=1000,
+    tu.add_argument("--validate-runs", type=_int_type(0, 2000), default=0,
+                    help="validation runs (runs 0..N-1 of campaign seed train seed + 1, in every training "
+                    "scenario) on which the shipped trial is chosen among the --validate-top best; 0 (default): "
+                    "the best training trial, e.g. --validate-runs 40")
+    tu.add_argument("--validate-top", type=_int_type(1, 50), default=5,
+                    help="trials with the lowest training J flown on the validation runs (default: 5), "
+                    "e.g. --validate-top 5")
+    tu.add_argument("--train-seed", type=_int_type(0, 2**31 - 2), default=1000,
                     help="campaign seed of the training runs (default: 1000; judge on another), e.g. --train-seed 7")
     tu.add_argument("--workers", type=_int_type(1, 64), default=2, help="worker processes (default: 2), "
                     "e.g. --workers 4")

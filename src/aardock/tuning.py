@@ -37,7 +37,15 @@ Procedure (the same for every controller, in code so that nobody tunes one by ha
    section rejects (ADRC: wo_ratio * w_c beyond the observer bound) is not flown: it is pruned
    (``optuna.TrialPruned``), counts against the budget and is never ranked, so CMA-ES learns
    only from flown trials.
-5. **Judging** happens elsewhere, on a campaign with another campaign seed (held-out seeds);
+5. **Choosing** (``validate_runs`` > 0): the best trial on the training runs is the best of
+   many noisy draws, so it is biased low (the winner's curse) and can fit the training seeds
+   rather than the task. The ``validate_top`` trials with the lowest training J are flown again
+   on validation runs (campaign seed train_seed + 1, runs 0..validate_runs-1, in every training
+   scenario) and the one with the lowest validation J is shipped (a tie goes to the lower
+   training J). Measured in the realistic world: a budget of 200 on 20 training runs picked a
+   BHOSM set with training J 0.82 (against 0.86 at budget 100) that docked 60 of 100
+   held-out runs against 69 for the budget-100 set.
+6. **Judging** happens elsewhere, on a campaign with another campaign seed (held-out seeds);
    ``disjoint_seeds`` checks that no turbulence seed of it was used in training.
 
 The result is a scenario file (``base = <scenario>``) holding the tuned gains, with the command,
@@ -57,6 +65,8 @@ from .parallel import process_pool
 
 MAX_BUDGET = 5000
 MAX_TRAIN_RUNS = 2000
+MAX_VALIDATE_TOP = 50
+VALIDATION_SEED_OFFSET = 1  # validation runs: campaign seed train_seed + 1
 RANGE_FACTOR = 4.0
 R_CAP_M = 3.0
 W_RMAX = 0.1
@@ -250,9 +260,26 @@ def _check_training_scenarios(base: Scenario, names) -> list[Scenario]:
     return out
 
 
+def choose_on_validation(parts: dict, trial_params: dict, top: int, value_of) -> tuple[int, list[dict]]:
+    """The trial to ship (module docstring, step 5): among the ``top`` flown trials with the
+    lowest training J (ties: the earlier trial), the one whose validation J, ``value_of(params)``
+    (J and its parts), is lowest; a tie goes to the lower training J. Returns (trial number,
+    one record per candidate: trial, training J, validation J and parts)."""
+    flown = sorted((p["J"], n) for n, p in parts.items() if math.isfinite(p["J"]))
+    if not flown:
+        raise ValueError("no trial was flown: nothing to validate")
+    cands = []
+    for train_J, n in flown[:top]:
+        v = value_of(trial_params[n])
+        cands.append({"trial": n, "train_J": train_J, "validation_J": v["J"], "validation": v})
+    best = min(cands, key=lambda c: (c["validation_J"], c["train_J"], c["trial"]))
+    return best["trial"], cands
+
+
 def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int = 20,
          train_seed: int = 1000, workers: int = 2, sampler_seed: int = 0, out: str | Path | None = None,
-         progress: bool = True, command: str | None = None, also_train_on=()) -> dict:
+         progress: bool = True, command: str | None = None, also_train_on=(), validate_runs: int = 0,
+         validate_top: int = 5) -> dict:
     """Tune one controller's free gains by the protocol of the module docstring.
 
     ``also_train_on``: further scenarios of the same world (e.g. the light-turbulence case beside
@@ -260,8 +287,9 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
     flies the same training runs (0..train_runs-1 of train_seed) with the trial's gains, and J
     pools every run. Returns {"params": best gains, "objective": J and its parts of the best
     trial, "start": those of the starting gains, "trials": every trial's J, "trial_params": every
-    trial's gains}. ``out`` writes the tuned scenario file (``.toml``). Everything is checked
-    before the first run.
+    trial's gains}. ``out`` writes the tuned scenario file (``.toml``). ``validate_runs`` > 0:
+    the shipped trial is chosen among the ``validate_top`` best on validation runs (step 5;
+    "validation" in the result). Everything is checked before the first run.
     """
     import optuna
 
@@ -269,7 +297,9 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
     from .preflight import check_flight_condition
 
     for name, v, lo, hi in (("budget", budget, 1, MAX_BUDGET), ("train_runs", train_runs, 1, MAX_TRAIN_RUNS),
-                            ("workers", workers, 1, 64), ("train_seed", train_seed, 0, 2**31 - 1)):
+                            ("workers", workers, 1, 64), ("train_seed", train_seed, 0, 2**31 - 2),
+                            ("validate_runs", validate_runs, 0, MAX_TRAIN_RUNS),
+                            ("validate_top", validate_top, 1, MAX_VALIDATE_TOP)):
         if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
             raise ValueError(f"{name} = {v!r} must be an integer in [{lo}, {hi}]")
     (controller,) = check_controllers([controller], "--controller")
@@ -323,12 +353,24 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
             return val["J"]
 
         study.optimize(objective, n_trials=budget)
+        chosen, validation = study.best_trial.number, None
+        if validate_runs > 0:
+            vseed = train_seed + VALIDATION_SEED_OFFSET
+            chosen, cands = choose_on_validation(
+                parts, trial_params, validate_top,
+                lambda params: _trial_value(pool, base, controller, params, training, vseed, validate_runs,
+                                            workers))
+            validation = {"seed": vseed, "runs": validate_runs, "top": validate_top, "chosen": chosen,
+                          "candidates": cands}
+            if progress:
+                for c in cands:
+                    print(f"validation: trial {c['trial'] + 1}: training J {c['train_J']:.4f}, validation J "
+                          f"{c['validation_J']:.4f}{'  <- chosen' if c['trial'] == chosen else ''}", flush=True)
     finally:
         if pool is not None:
             pool.shutdown()
-    best = study.best_trial
-    result = {"scenario": base.name, "controller": controller, "params": dict(best.params),
-              "objective": parts[best.number], "start": parts[0], "budget": budget,
+    result = {"scenario": base.name, "controller": controller, "params": dict(study.trials[chosen].params),
+              "objective": parts[chosen], "start": parts[0], "budget": budget, "validation": validation,
               "train_seed": train_seed, "train_runs": train_runs, "sampler_seed": sampler_seed,
               "also_train_on": [scn.name for scn in extra],
               "trials": [parts[i]["J"] for i in sorted(parts)],
@@ -356,6 +398,14 @@ def tuned_scenario_toml(base: Scenario, result: dict, command: str | None) -> st
         "mean surface rate (rad/s) + fraction of runs diverged + mean fraction of the run lost to divergence.",
         f"# Start: J = {s['J']:.4f} (S = {s['success_rate']:.3f}); tuned: J = {o['J']:.4f} "
         f"(S = {o['success_rate']:.3f}, median R_max {o['R_max_median_m']:.3f} m) on the training runs.",
+    ]
+    v = result.get("validation")
+    if v:
+        cv = next(c for c in v["candidates"] if c["trial"] == v["chosen"])
+        head.append(f"# Chosen among the {len(v['candidates'])} best trials by J on validation runs 0..{v['runs'] - 1} "
+                    f"of campaign seed {v['seed']}: trial {v['chosen'] + 1}, validation J = {cv['validation_J']:.4f} "
+                    f"(S = {cv['validation']['success_rate']:.3f}).")
+    head += [
         "# Judge it on held-out seeds: a campaign with another --seed.",
     ]
     body = {"base": base.name, "name": f"{base.name}-{c}-tuned",
