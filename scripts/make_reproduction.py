@@ -143,7 +143,8 @@ def compare_tuned(runs: int, workers: int, still_paper) -> dict:
     from aardock.sim import simulate
     from aardock.tuning import disjoint_seeds
 
-    assert disjoint_seeds(1000, 200, EVAL_SEED, runs)
+    # neither the training runs (seed 1000) nor the validation runs (1001) share a seed with these
+    assert disjoint_seeds(1000, 200, EVAL_SEED, runs) and disjoint_seeds(1001, 200, EVAL_SEED, runs)
     out = {}
     for world, scenarios in EVAL.items():
         for c in COMPARED:
@@ -160,29 +161,59 @@ def compare_tuned(runs: int, workers: int, still_paper) -> dict:
     return out
 
 
+def tuning_headers() -> list[str]:
+    """Per world, the budget, training-run and validation lines of the shipped tuned sets'
+    headers (``aardock.tuning.tuned_scenario_toml``), one bullet per distinct line."""
+    from aardock.io.datafiles import data_path
+
+    L = []
+    for world, scenario in TUNED_ON.items():
+        lines = []
+        for c in COMPARED:
+            try:
+                text = Path(data_path("scenarios", f"{scenario}-{c}-tuned")).read_text()
+            except (OSError, ValueError):
+                continue
+            for line in text.splitlines():
+                if line.startswith(("# Budget", "# Chosen")):
+                    body = line[2:]
+                    if line.startswith("# Chosen"):
+                        body = f"{c.upper()}: " + body
+                    if body not in lines:
+                        lines.append(body)
+        if lines and not any(b.split(": ", 1)[-1].startswith("Chosen") for b in lines):
+            lines.append("the shipped trial is the best on the training runs (no validation runs)")
+        L += [f"- {world}: {b}" for b in lines]
+    return L
+
+
 def comparison_section(cmp: dict, runs: int) -> list[str]:
     import pandas as pd
 
     L = ["## 9. Controllers compared fairly: BHOSM, FLC, LQR, ADRC", "",
          "Every controller's free gains were tuned by the same protocol (`aardock.tuning`, run by "
          "`scripts/tune_all.py`): the same relative ranges (x1/4 to x4 of the starting gains, log "
-         "scale; structural integers over their range), Optuna's CMA-ES with the same budget, the "
-         "same objective J = (1 - success) + 0.1 median(min(R_max, 3 m))/R0 + 0.1 mean surface rate "
-         "+ fraction of runs diverged + mean fraction of the run lost to divergence, "
-         "on 20 training runs of campaign seed 1000 in `case2-moderate` (paper's world) or in both "
-         "`case2-moderate-real` and `case1-light-real` (realistic world, 40 runs per trial: in the "
-         "moderate case alone no controller docks in any training run, so the success term would be "
-         "flat). The tuned sets ship as "
-         "`<scenario>-<controller>-tuned` scenario files (command, budget, seeds and objective in "
+         "scale; structural integers over their range), Optuna's CMA-ES with the same budget within "
+         "a world, the same objective J = (1 - success) + 0.1 median(min(R_max, 3 m))/R0 + 0.1 mean "
+         "surface rate + fraction of runs diverged + mean fraction of the run lost to divergence, on "
+         "training runs of campaign seed 1000 in `case2-moderate` (paper's world) or in both "
+         "`case2-moderate-real` and `case1-light-real` (realistic world: in the moderate case alone no "
+         "controller docks in any training run, so the success term would be flat). Budget, training "
+         "runs and the choice of the shipped trial, per world, as the tuned files' headers say:", ""]
+    L += tuning_headers()
+    L += ["", "The tuned sets ship as "
+          "`<scenario>-<controller>-tuned` scenario files (command, budget, seeds and objective in "
          f"their headers). Judged here on {runs} held-out runs per cell (campaign seed {EVAL_SEED}; "
-         "no turbulence seed shared with training, checked), success = R <= R0 = 0.3 m over 30-100 s "
-         "and no divergence, Wilson 95 %. The calm-air columns are one run without turbulence (wake "
+         "no turbulence seed shared with the training or validation runs, checked), success = R <= R0 "
+         "= 0.3 m over 30-100 s and no divergence, Wilson 95 %. The calm-air columns are one run "
+         "without turbulence (wake "
          "and bow wave on): `case1-light` without turbulence in the paper's world, `still-air-real` "
          "in the realistic one.", "",
          "| world | scenario | controller | success [Wilson 95 %] | R_max median (m) | R_max p95 (m) | "
          "diverged | calm-air aileron p-p (deg) | calm-air rms aileron rate (deg/s) | "
          "rms aileron rate (deg/s, median) |",
          "|---|---|---|---|---|---|---|---|---|---|"]
+    n_header = len(L)
     for (world, sname, c), s in cmp.items():
         if sname == "calm":
             continue
@@ -193,7 +224,7 @@ def comparison_section(cmp: dict, runs: int) -> list[str]:
                  f"[{s['wilson95'][0]:.3f}, {s['wilson95'][1]:.3f}] | {fmt(s['R_max_median_m'])} | "
                  f"{fmt(s['R_max_p95_m'])} | {s['diverged']} | {fmt(m.get('aileron_pp_deg'), '{:.2f}')} | "
                  f"{fmt(m.get('rms_aileron_rate_dps'), '{:.1f}')} | {fmt(rate, '{:.1f}')} |")
-    if len(L) == 5:
+    if len(L) == n_header:
         L.append("| - | - | - | no tuned sets shipped yet (run scripts/tune_all.py) | | | | | | |")
     L.append("")
     L += targets_section(cmp)

@@ -1,12 +1,15 @@
 """Tune every controller by the fair protocol, in each world, and ship the gain sets.
 
-    PYTHONPATH=src python scripts/tune_all.py [--budget 40] [--train-runs 20] [--workers 2]
+    PYTHONPATH=src python scripts/tune_all.py [--budget 40] [--train-runs 20] [--validate-runs 0]
+        [--validate-top 5] [--workers 2] [--worlds paper,realistic] [--only bhosm,...]
 
 For each world (the paper's: tuned on `case2-moderate`; the realistic one: on
 `case2-moderate-real` and `case1-light-real` together, because in the moderate case alone no
 controller docks in any training run, so the success term of the objective is flat there) and
 each controller (bhosm, flc, lqr, adrc), ``aardock.tuning.tune``
-with the same budget, training runs (campaign seed 1000) and objective writes
+with the same budget, training runs (campaign seed 1000), validation runs (campaign seed 1001,
+when --validate-runs > 0: the shipped trial is chosen among the --validate-top best on them) and
+objective writes
 ``src/aardock/data/scenarios/<scenario>-<controller>-tuned.toml``. Run it on purpose only (the
 files are reference data): the comparison in docs/REPRODUCTION.md judges these sets on
 held-out seeds (campaign seed 2026).
@@ -32,7 +35,7 @@ def main():
     ap.add_argument("--train-runs", type=int, default=20)
     ap.add_argument("--validate-runs", type=int, default=0,
                     help="choose each shipped set among the --validate-top best trials on these many runs of "
-                    "campaign seed 1001 (0: the best training trial)")
+                    f"campaign seed {TRAIN_SEED + 1} (0: the best training trial)")
     ap.add_argument("--validate-top", type=int, default=5)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--only", default=None, help="comma-separated controllers")

@@ -214,15 +214,36 @@ def test_the_shipped_trial_is_chosen_on_validation_runs_among_the_best_training_
         choose_on_validation({0: {"J": math.inf}}, {0: {}}, 3, value_of)
 
 
-def test_tuning_with_validation_ships_the_chosen_trial_and_says_so(tmp_path):
+def test_tuning_with_validation_ships_the_chosen_trial_and_says_so(tmp_path, monkeypatch):
+    """End to end, with the validation J made to disagree with the training J (validation J =
+    minus training J): the shipped gains, objective and file are the validation choice, which is
+    not the best training trial."""
+    from aardock import tuning
+
+    real = tuning._trial_value
+    seeds = []
+
+    def disagreeing(pool, base, controller, params, training, seed, runs, workers):
+        seeds.append((seed, runs))
+        v = real(pool, base, controller, params, training, seed if seed == 1000 else 1000, runs, workers)
+        return v if seed == 1000 else dict(v, J=-v["J"])
+
+    monkeypatch.setattr(tuning, "_trial_value", disagreeing)
     scn = _short()
-    r = tune(scn, "flc", budget=3, train_runs=2, workers=1, progress=False, validate_runs=2, validate_top=2,
+    r = tune(scn, "flc", budget=4, train_runs=2, workers=1, progress=False, validate_runs=2, validate_top=3,
              out=tmp_path / "v.toml")
     v = r["validation"]
-    assert v["seed"] == 1001 and v["runs"] == 2 and len(v["candidates"]) == 2
-    best = min(v["candidates"], key=lambda c: (c["validation_J"], c["train_J"]))
-    assert v["chosen"] == best["trial"] and r["objective"]["J"] == best["train_J"]
+    assert v["seed"] == 1001 and v["runs"] == 2 and len(v["candidates"]) == 3
+    assert seeds.count((1001, 2)) == 3 and seeds.count((1000, 2)) == 4
+    train_best = min(range(len(r["trials"])), key=lambda n: (r["trials"][n], n))
+    worst_cand = max(v["candidates"], key=lambda c: c["train_J"])
+    assert v["chosen"] == worst_cand["trial"] != train_best
+    assert r["params"] == r["trial_params"][v["chosen"]]
+    assert r["objective"]["J"] == r["trials"][v["chosen"]] == worst_cand["train_J"]
     text = (tmp_path / "v.toml").read_text()
-    assert "Chosen among the 2 best trials by J on validation runs 0..1 of campaign seed 1001" in text
+    for key, val in r["params"].items():
+        if isinstance(val, float):
+            assert f"{key.split('.')[1]} = {float(f'{val:.6g}')}" in text
+    assert "Chosen among the 3 best trials by J on validation runs 0..1 of campaign seed 1001" in text
     # validation seeds are disjoint from the training and the held-out (2026) seeds
     assert disjoint_seeds(1001, 200, 2026, 500) and disjoint_seeds(1000, 200, 1001, 200)

@@ -840,7 +840,8 @@ def build_parser() -> argparse.ArgumentParser:
                     help="trials with the lowest training J flown on the validation runs (default: 5), "
                     "e.g. --validate-top 5")
     tu.add_argument("--train-seed", type=_int_type(0, 2**31 - 2), default=1000,
-                    help="campaign seed of the training runs (default: 1000; judge on another), e.g. --train-seed 7")
+                    help="campaign seed of the training runs (default: 1000; validation runs use it + 1; judge on "
+                    "another than both), e.g. --train-seed 7")
     tu.add_argument("--workers", type=_int_type(1, 64), default=2, help="worker processes (default: 2), "
                     "e.g. --workers 4")
     tu.add_argument("--sampler-seed", type=_int_type(0, 2**31 - 1), default=0,

@@ -42,11 +42,13 @@ Procedure (the same for every controller, in code so that nobody tunes one by ha
    rather than the task. The ``validate_top`` trials with the lowest training J are flown again
    on validation runs (campaign seed train_seed + 1, runs 0..validate_runs-1, in every training
    scenario) and the one with the lowest validation J is shipped (a tie goes to the lower
-   training J). Measured in the realistic world: a budget of 200 on 20 training runs picked a
+   training J). Seen in the realistic world: a budget of 200 on 20 training runs picked a
    BHOSM set with training J 0.82 (against 0.86 at budget 100) that docked 60 of 100
-   held-out runs against 69 for the budget-100 set.
-6. **Judging** happens elsewhere, on a campaign with another campaign seed (held-out seeds);
-   ``disjoint_seeds`` checks that no turbulence seed of it was used in training.
+   held-out runs against 69 for the budget-100 set (about 1.3 sigma apart: a hint, not a
+   proof; the selection bias itself is the reason for this step).
+6. **Judging** happens elsewhere, on a campaign with a campaign seed other than train_seed and
+   train_seed + 1 (held-out seeds); ``disjoint_seeds`` checks that no turbulence seed of it was
+   used in training or validation.
 
 The result is a scenario file (``base = <scenario>``) holding the tuned gains, with the command,
 budget, seeds, objective and best value in its header.
@@ -285,9 +287,10 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
     ``also_train_on``: further scenarios of the same world (e.g. the light-turbulence case beside
     the moderate one, where no controller docks and the success term of J would be flat); each
     flies the same training runs (0..train_runs-1 of train_seed) with the trial's gains, and J
-    pools every run. Returns {"params": best gains, "objective": J and its parts of the best
-    trial, "start": those of the starting gains, "trials": every trial's J, "trial_params": every
-    trial's gains}. ``out`` writes the tuned scenario file (``.toml``). ``validate_runs`` > 0:
+    pools every run. Returns {"params": the shipped trial's gains, "objective": J and its parts
+    of that trial on the training runs, "start": those of the starting gains, "trials": every
+    trial's J, "trial_params": every trial's gains}. ``out`` writes the tuned scenario file
+    (``.toml``). ``validate_runs`` > 0:
     the shipped trial is chosen among the ``validate_top`` best on validation runs (step 5;
     "validation" in the result). Everything is checked before the first run.
     """
@@ -369,7 +372,7 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
     finally:
         if pool is not None:
             pool.shutdown()
-    result = {"scenario": base.name, "controller": controller, "params": dict(study.trials[chosen].params),
+    result = {"scenario": base.name, "controller": controller, "params": dict(trial_params[chosen]),
               "objective": parts[chosen], "start": parts[0], "budget": budget, "validation": validation,
               "train_seed": train_seed, "train_runs": train_runs, "sampler_seed": sampler_seed,
               "also_train_on": [scn.name for scn in extra],
@@ -404,9 +407,11 @@ def tuned_scenario_toml(base: Scenario, result: dict, command: str | None) -> st
         cv = next(c for c in v["candidates"] if c["trial"] == v["chosen"])
         head.append(f"# Chosen among the {len(v['candidates'])} best trials by J on validation runs 0..{v['runs'] - 1} "
                     f"of campaign seed {v['seed']}: trial {v['chosen'] + 1}, validation J = {cv['validation_J']:.4f} "
-                    f"(S = {cv['validation']['success_rate']:.3f}).")
+                    f"(S = {cv['validation']['success_rate']:.3f}); the tuned J above is that trial's on the "
+                    "training runs.")
     head += [
-        "# Judge it on held-out seeds: a campaign with another --seed.",
+        f"# Judge it on held-out seeds: a campaign with a --seed other than {result['train_seed']}"
+        + (f" and {result['validation']['seed']}." if result.get("validation") else "."),
     ]
     body = {"base": base.name, "name": f"{base.name}-{c}-tuned",
             "description": f"{base.description} [{c} tuned: {result['budget']} trials, train seed "
