@@ -178,7 +178,7 @@ def tuning_headers() -> list[str]:
                 if line.startswith(("# Budget", "# Chosen")):
                     body = line[2:]
                     if line.startswith("# Chosen"):
-                        body = f"{c.upper()}: " + body
+                        body = f"{c.upper()}: " + body.split("; the tuned J above")[0].rstrip(".") + "."
                     if body not in lines:
                         lines.append(body)
         if lines and not any(b.split(": ", 1)[-1].startswith("Chosen") for b in lines):
