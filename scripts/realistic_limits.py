@@ -7,8 +7,9 @@ World: the realistic one (case1-light-real, case2-moderate-real) with the contro
 `case2-moderate-real-bhosm-tuned`, turbulence seeds 6000 .. 6000 + seeds - 1 (disjoint from the
 tuning and evaluation draws, which use campaign-derived seeds). Each row removes one
 imperfection; the rise in success over the full realistic row is what that imperfection costs.
-A row with an option made ideal is *not* a realistic result: it says what limits the realistic
-one. --write puts the table into docs/REALISTIC-LIMITS.md (generated; do not edit by hand).
+A row with an option made ideal (or, in the INS-velocity latency sweep, changed) is *not* a
+realistic result: it says what limits the realistic one. --write puts the table into
+docs/REALISTIC-LIMITS.md (generated; do not edit by hand).
 """
 
 from __future__ import annotations
@@ -51,6 +52,12 @@ VARIANTS = (
                                                                              "bias_walk": [0.0, 0.0, 0.0]}}}),
     ("relative navigation without latency, every step", {"sensors": {"relative_navigation": {
         "delay_s": 0.0, "rate_hz": None, "lag_s": [0.0, 0.0, 0.0]}}}),
+    # the INS velocity's latency alone, swept (the spec: 0.02 s): why an ideal INS velocity docks
+    # less; rows above 0.02 s make the velocity *worse* than the spec
+    ("INS velocity latency 0 s (the rest of it as cited)", {"sensors": {"ins_velocity": {"delay_s": 0.0}}}),
+    ("INS velocity latency 0.04 s", {"sensors": {"ins_velocity": {"delay_s": 0.04}}}),
+    ("INS velocity latency 0.06 s", {"sensors": {"ins_velocity": {"delay_s": 0.06}}}),
+    ("INS velocity latency 0.1 s", {"sensors": {"ins_velocity": {"delay_s": 0.1}}}),
 )
 
 
@@ -114,7 +121,8 @@ def main():
     lines = ["# What limits BHOSM in the realistic world (`scripts/realistic_limits.py`)", "",
              "Generated; do not edit by hand. The tuned realistic BHOSM "
              f"(`{TUNED}`'s controller section) over turbulence seeds {SEED0}..{SEED0 + a.seeds - 1}; "
-             "each row below the first makes one imperfection ideal, so only the first row is a "
+             "each row below the first makes one imperfection ideal (the last rows instead sweep the INS "
+             "velocity's latency, the cited 0.02 s, to 0 and beyond), so only the first row is a "
              f"realistic-world result. Success: R <= {R0} m over the metrics window, no divergence "
              "(Wilson 95 %). A diverged run counts as infinite R_max and aileron peak to peak in the "
              "medians.", "",
