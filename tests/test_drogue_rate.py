@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from aardock.control import bhosm
-from aardock.control.cascade import docking_reference, new_state
+from aardock.control.cascade import docking_reference, new_state, read_measurement
 from aardock.io.scenario import load_scenario
 from aardock.receiver.aircraft import aircraft_params, load_aircraft
 from aardock.sensing.measurement import MEASUREMENT
@@ -35,10 +35,7 @@ def test_the_command_rate_is_the_drogue_velocity_less_the_arm_low_pass_rate(arm_
     m = np.zeros(1, MEASUREMENT)[0]
     n = 600
     t = np.arange(n) * DT
-    v_d = np.array([200.0, 0.7 + 0.4 * np.cos(0.5 * t[0]), -0.3])
     ref, rate = np.zeros((n, 2)), np.zeros((n, 2))
-    from aardock.control.cascade import read_measurement
-
     for k in range(n):
         phi, theta = 0.3 * np.sin(0.8 * t[k]), 0.05 + 0.02 * np.sin(1.3 * t[k])
         vy = 0.7 + 0.4 * np.cos(0.5 * t[k])
