@@ -5,10 +5,12 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from aardock.io.scenario import load_scenario
-from aardock.tuning import _bounds, disjoint_seeds, free_gains, objective_value, tune
+from aardock.sim import simulate
+from aardock.tuning import _bounds, _is_int, disjoint_seeds, free_gains, objective_value, tune
 
 
 def _short():
@@ -20,10 +22,34 @@ def test_every_shipped_controller_declares_its_free_gains():
     scn = load_scenario("case1-light")
     assert ("gains", "st_L") in free_gains(scn, "bhosm")
     assert ("gains", "st_L") not in free_gains(scn, "flc")
-    assert {f for _, f in free_gains(scn, "flc")} == {"H1", "H2", "H3", "H4", "H_vk", "ref_order"}
+    # the flight-path and attitude observers have boundary layers in case1-light: their
+    # bandwidth, not their Gamma, sets them
+    observers = {"Gamma_vk", "Gamma1", "Gamma4"}
+    assert {f for _, f in free_gains(scn, "flc")} == {"H1", "H2", "H3", "H4", "H_vk", "ref_order"} | observers
+    # BHOSM's rate law is super-twisting, with no linear gain: H4 is not one of its gains
+    assert {f for _, f in free_gains(scn, "bhosm")} == (
+        {"H1", "H2", "H3", "H_vk", "ref_order", "st_L", "st_boundary_radps"} | observers)
     assert ("gains", "st_boundary_radps") in free_gains(scn, "bhosm")
     # an integer (structural) field is searched over its whole validated range
     assert _bounds(scn, "gains", "ref_order")[1:] == (0.0, 2.0)
+
+
+@pytest.mark.parametrize("controller", ["bhosm", "flc", "lqr", "adrc"])
+def test_every_free_gain_changes_the_run(controller):
+    """A free gain the controller never reads is a dead dimension: it changes nothing and only
+    thins the optimiser's budget. Each one, moved alone to the top of its search range (an
+    integer to another value of its range), must change the applied surfaces of a short run
+    with turbulence and tracking."""
+    scn = _short().with_updates(controller={"kind": controller})
+    base = simulate(scn, controller).column("u_act")
+    dead = []
+    for section, field in free_gains(scn, controller):
+        g0, lo, hi = _bounds(scn, section, field)
+        value = (int(lo) if g0 != lo else int(hi)) if _is_int(scn, f"{section}.{field}") else hi
+        run = simulate(scn.with_updates(controller={section: {field: value}}), controller)
+        if np.array_equal(run.column("u_act"), base):
+            dead.append(f"{section}.{field}")
+    assert not dead, f"{controller}: free gains that change nothing: {dead}"
 
 
 def test_search_range_is_a_factor_four_each_way_within_the_field_bounds():

@@ -2,10 +2,17 @@
 
 Procedure (the same for every controller, in code so that nobody tunes one by hand):
 
-1. **Free gains.** Each controller declares its free gains (``free_gains``): the cascade's loop
-   gains H1-H4 and H_vk and the order of the drogue feedforward (ref_order) for BHOSM and FLC
-   (plus the super-twisting constant st_L and its boundary layer for BHOSM), every field of
-   ``[controller.lqr]`` for LQR and of ``[controller.adrc]`` for ADRC. A field left unset
+1. **Free gains.** Each controller declares its free gains (``free_gains``): for BHOSM and FLC
+   the cascade's loop gains H1-H3 and H_vk, the order of the drogue feedforward (ref_order)
+   and the super-twisting observers' gains Gamma_vk, Gamma1-Gamma4 (Table 1's HOSMO bounds:
+   the observers are part of the method, as ADRC's observer bandwidths are part of ADRC; not
+   the Gamma of an observer with a boundary layer, which is linear inside it with the
+   bandwidth ``observer_bw`` whatever its Gamma), plus
+   the rate-loop gain H4 for FLC and the super-twisting constant st_L and its boundary layer
+   for BHOSM (BHOSM's rate law has no linear gain: H4 is not a gain of BHOSM, and a free gain
+   that changes nothing only thins the optimiser's budget; ``test_tuning`` flies each free gain
+   changed alone and requires the run to change), every field of ``[controller.lqr]`` for LQR
+   and of ``[controller.adrc]`` for ADRC. A field left unset
    (None) whose value another gain defines is tuned from that value: ADRC's controller
    bandwidths w_c default to the H gains of their loops (``control.adrc.bandwidths``), so its
    free gains are the five w_c and wo_ratio, not wo_ratio alone (the observer bandwidths stay
@@ -75,17 +82,27 @@ W_RMAX = 0.1
 W_ACTIVITY = 0.1
 
 # (section path, field) of each controller's free gains; "lqr" and "adrc": every field
-_CASCADE = [("gains", n) for n in ("H1", "H2", "H3", "H4", "H_vk", "ref_order")]
-FREE_GAINS = {"bhosm": _CASCADE + [("gains", "st_L"), ("gains", "st_boundary_radps")], "flc": list(_CASCADE)}
+_OBSERVER_GAINS = ("Gamma_vk", "Gamma1", "Gamma2", "Gamma3", "Gamma4")  # observer_bw's order
+_CASCADE = [("gains", n) for n in ("H1", "H2", "H3", "H_vk", "ref_order") + _OBSERVER_GAINS]
+FREE_GAINS = {"bhosm": _CASCADE + [("gains", "st_L"), ("gains", "st_boundary_radps")],
+              "flc": _CASCADE + [("gains", "H4")]}
 
 
 def free_gains(scn: Scenario, controller: str) -> list[tuple[str, str]]:
     """The (section, field) pairs a tuner may change for this controller (module docstring).
     BHOSM with the implicit super-twisting law has no boundary layer to tune (it must stay 0)."""
     if controller in FREE_GAINS:
-        if controller == "bhosm" and scn.controller.gains.st_discretization == "implicit":
-            return [k for k in FREE_GAINS[controller] if k != ("gains", "st_boundary_radps")]
-        return FREE_GAINS[controller]
+        g = scn.controller.gains
+        out = list(FREE_GAINS[controller])
+        if controller == "bhosm" and g.st_discretization == "implicit":
+            out.remove(("gains", "st_boundary_radps"))
+        # an observer with a boundary layer (observer_bw > 0) is linear inside it with the
+        # bandwidth w whatever its Gamma (control.hosmo.hosmo_step_bl: phi = 1.1 Gamma / w^2)
+        bw = g.observer_bw if isinstance(g.observer_bw, tuple) else (g.observer_bw,) * 5
+        for w, name in zip(bw, _OBSERVER_GAINS, strict=True):
+            if w > 0.0:
+                out.remove(("gains", name))
+        return out
     section = getattr(scn.controller, controller, None)
     if section is None or not type(section).model_fields:
         raise ValueError(f"controller {controller!r} declares no free gains to tune; tunable: "
