@@ -193,9 +193,10 @@ def comparison_section(cmp: dict, runs: int) -> list[str]:
     L = ["## 9. Controllers compared fairly: BHOSM, FLC, LQR, ADRC", "",
          "Every controller's free gains were tuned by the same protocol (`aardock.tuning`, run by "
          "`scripts/tune_all.py`; free gains, `aardock.tuning.free_gains`: for BHOSM and FLC the "
-         "cascade's loop gains, the drogue feedforward order and the Gamma of each observer without a "
-         "boundary layer, plus FLC's rate-loop gain H4 and BHOSM's super-twisting constant and boundary "
-         "layer; every field of LQR's and ADRC's sections; a test requires each to change a run): the "
+         "loop gains H1-H3 and H_vk, the drogue feedforward order and the five observers' Gamma, plus "
+         "FLC's rate-loop gain H4 and BHOSM's super-twisting constant and boundary layer; every field "
+         "of LQR's section; ADRC's five loop bandwidths w_c and its observer ratio; a test requires "
+         "each to change a run): the "
          "same relative ranges (x1/4 to x4 of the starting gains, log "
          "scale; structural integers over their range), Optuna's CMA-ES with the same budget within "
          "a world, the same objective J = (1 - success) + 0.1 median(min(R_max, 3 m))/R0 + 0.1 mean "

@@ -22,9 +22,7 @@ def test_every_shipped_controller_declares_its_free_gains():
     scn = load_scenario("case1-light")
     assert ("gains", "st_L") in free_gains(scn, "bhosm")
     assert ("gains", "st_L") not in free_gains(scn, "flc")
-    # the flight-path and attitude observers have boundary layers in case1-light: their
-    # bandwidth, not their Gamma, sets them
-    observers = {"Gamma_vk", "Gamma1", "Gamma4"}
+    observers = {"Gamma_vk", "Gamma1", "Gamma2", "Gamma3", "Gamma4"}
     assert {f for _, f in free_gains(scn, "flc")} == {"H1", "H2", "H3", "H4", "H_vk", "ref_order"} | observers
     # BHOSM's rate law is super-twisting, with no linear gain: H4 is not one of its gains
     assert {f for _, f in free_gains(scn, "bhosm")} == (
@@ -34,22 +32,45 @@ def test_every_shipped_controller_declares_its_free_gains():
     assert _bounds(scn, "gains", "ref_order")[1:] == (0.0, 2.0)
 
 
+def _moved_runs_change(scn, controller, section, field, values, base):
+    """For each value: does the run with that one gain changed differ from ``base`` by more than
+    1e-9 in some applied input (surfaces and throttle), or stop at another time (diverge)?"""
+    out = []
+    for value in values:
+        u = simulate(scn.with_updates(controller={section: {field: value}}), controller).column("u_act")
+        out.append(u.shape != base.shape or float(np.max(np.abs(u - base))) > 1e-9)
+    return out
+
+
 @pytest.mark.parametrize("controller", ["bhosm", "flc", "lqr", "adrc"])
 def test_every_free_gain_changes_the_run(controller):
     """A free gain the controller never reads is a dead dimension: it changes nothing and only
-    thins the optimiser's budget. Each one, moved alone to the top of its search range (an
-    integer to another value of its range), must change the applied surfaces of a short run
-    with turbulence and tracking."""
+    thins the optimiser's budget. Each one, moved alone to either end of its search range (an
+    integer to each other value of its range), must change the applied inputs of a short run
+    with turbulence and tracking at one end at least (a gain whose effect saturates at one end,
+    such as an observer's Gamma that widens its own boundary layer, is still alive)."""
     scn = _short().with_updates(controller={"kind": controller})
     base = simulate(scn, controller).column("u_act")
     dead = []
     for section, field in free_gains(scn, controller):
         g0, lo, hi = _bounds(scn, section, field)
-        value = (int(lo) if g0 != lo else int(hi)) if _is_int(scn, f"{section}.{field}") else hi
-        run = simulate(scn.with_updates(controller={section: {field: value}}), controller)
-        if np.array_equal(run.column("u_act"), base):
+        assert lo < hi, f"{section}.{field}: an empty search range [{lo}, {hi}]"
+        if _is_int(scn, f"{section}.{field}"):
+            values = [v for v in range(int(lo), int(hi) + 1) if v != int(g0)]
+        else:
+            values = [lo, hi]
+        if not any(_moved_runs_change(scn, controller, section, field, values, base)):
             dead.append(f"{section}.{field}")
     assert not dead, f"{controller}: free gains that change nothing: {dead}"
+
+
+def test_bhosm_does_not_read_h4():
+    """The converse: H4 is FLC's linear rate-loop gain; BHOSM's super-twisting rate law has
+    none, so H4 is not among its free gains, and moving it leaves a BHOSM run bitwise alone."""
+    scn = _short()
+    assert ("gains", "H4") not in free_gains(scn, "bhosm")
+    base = simulate(scn, "bhosm").column("u_act")
+    assert not any(_moved_runs_change(scn, "bhosm", "gains", "H4", [1.0, 60.0], base))
 
 
 def test_search_range_is_a_factor_four_each_way_within_the_field_bounds():

@@ -5,14 +5,15 @@ Procedure (the same for every controller, in code so that nobody tunes one by ha
 1. **Free gains.** Each controller declares its free gains (``free_gains``): for BHOSM and FLC
    the cascade's loop gains H1-H3 and H_vk, the order of the drogue feedforward (ref_order)
    and the super-twisting observers' gains Gamma_vk, Gamma1-Gamma4 (Table 1's HOSMO bounds:
-   the observers are part of the method, as ADRC's observer bandwidths are part of ADRC; not
-   the Gamma of an observer with a boundary layer, which is linear inside it with the
-   bandwidth ``observer_bw`` whatever its Gamma), plus
+   the observers are part of the method, as ADRC's observer bandwidths are part of ADRC; an
+   observer with a boundary layer is linear inside it with the bandwidth ``observer_bw``
+   whatever its Gamma, but its layer, phi = 1.1 Gamma / w^2, is thin, and outside it Gamma
+   bounds the estimate's rate, so its Gamma stays free), plus
    the rate-loop gain H4 for FLC and the super-twisting constant st_L and its boundary layer
    for BHOSM (BHOSM's rate law has no linear gain: H4 is not a gain of BHOSM, and a free gain
    that changes nothing only thins the optimiser's budget; ``test_tuning`` flies each free gain
    changed alone and requires the run to change), every field of ``[controller.lqr]`` for LQR
-   and of ``[controller.adrc]`` for ADRC. A field left unset
+   and every numeric field of ``[controller.adrc]`` for ADRC. A field left unset
    (None) whose value another gain defines is tuned from that value: ADRC's controller
    bandwidths w_c default to the H gains of their loops (``control.adrc.bandwidths``), so its
    free gains are the five w_c and wo_ratio, not wo_ratio alone (the observer bandwidths stay
@@ -96,12 +97,6 @@ def free_gains(scn: Scenario, controller: str) -> list[tuple[str, str]]:
         out = list(FREE_GAINS[controller])
         if controller == "bhosm" and g.st_discretization == "implicit":
             out.remove(("gains", "st_boundary_radps"))
-        # an observer with a boundary layer (observer_bw > 0) is linear inside it with the
-        # bandwidth w whatever its Gamma (control.hosmo.hosmo_step_bl: phi = 1.1 Gamma / w^2)
-        bw = g.observer_bw if isinstance(g.observer_bw, tuple) else (g.observer_bw,) * 5
-        for w, name in zip(bw, _OBSERVER_GAINS, strict=True):
-            if w > 0.0:
-                out.remove(("gains", name))
         return out
     section = getattr(scn.controller, controller, None)
     if section is None or not type(section).model_fields:
