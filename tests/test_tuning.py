@@ -64,6 +64,13 @@ def test_every_free_gain_changes_the_run(controller):
     assert not dead, f"{controller}: free gains that change nothing: {dead}"
 
 
+def test_bhosm_with_the_command_filter_tunes_its_compensating_decay():
+    scn = _short().with_updates(controller={"gains": {"command_filter": True}})
+    assert ("gains", "cf_gain_radps") in free_gains(scn, "bhosm")
+    assert ("gains", "cf_gain_radps") not in free_gains(_short(), "bhosm")
+    assert ("gains", "cf_gain_radps") not in free_gains(scn, "flc")  # FLC's decay is its H4
+
+
 def test_bhosm_does_not_read_h4():
     """The converse: H4 is FLC's linear rate-loop gain; BHOSM's super-twisting rate law has
     none, so H4 is not among its free gains, and moving it leaves a BHOSM run bitwise alone."""

@@ -10,8 +10,9 @@ Procedure (the same for every controller, in code so that nobody tunes one by ha
    whatever its Gamma, but its layer, phi = 1.1 Gamma / w^2, is thin, and outside it Gamma
    bounds the estimate's rate, so its Gamma stays free), plus
    the rate-loop gain H4 for FLC and the super-twisting constant st_L and its boundary layer
-   for BHOSM (BHOSM's rate law has no linear gain: H4 is not a gain of BHOSM, and a free gain
-   that changes nothing only thins the optimiser's budget; ``test_tuning`` flies each free gain
+   (and, with the command filter on, its compensating signal's decay cf_gain_radps) for BHOSM
+   (BHOSM's rate law has no linear gain: H4 is not a gain of BHOSM, and a free gain that
+   changes nothing only thins the optimiser's budget; ``test_tuning`` flies each free gain
    changed alone and requires the run to change), every field of ``[controller.lqr]`` for LQR
    and every numeric field of ``[controller.adrc]`` for ADRC. A field left unset
    (None) whose value another gain defines is tuned from that value: ADRC's controller
@@ -97,6 +98,9 @@ def free_gains(scn: Scenario, controller: str) -> list[tuple[str, str]]:
         out = list(FREE_GAINS[controller])
         if controller == "bhosm" and g.st_discretization == "implicit":
             out.remove(("gains", "st_boundary_radps"))
+        if controller == "bhosm" and g.command_filter:
+            # the decay of the rate loop's compensating signal (FLC's is its H4)
+            out.append(("gains", "cf_gain_radps"))
         return out
     section = getattr(scn.controller, controller, None)
     if section is None or not type(section).model_fields:
