@@ -193,7 +193,8 @@ def comparison_section(cmp: dict, runs: int) -> list[str]:
     L = ["## 9. Controllers compared fairly: BHOSM, FLC, LQR, ADRC", "",
          "Every controller's free gains were tuned by the same protocol (`aardock.tuning`, run by "
          "`scripts/tune_all.py`; free gains, `aardock.tuning.free_gains`: for BHOSM and FLC the "
-         "loop gains H1-H3 and H_vk, the drogue feedforward order and the five observers' Gamma, plus "
+         "loop gains H1-H3 and H_vk, the drogue feedforward order and the Gamma of each observer "
+         "without a boundary layer (fixed for the others: a budget choice, measured), plus "
          "FLC's rate-loop gain H4 and BHOSM's super-twisting constant and boundary layer; every field "
          "of LQR's section; ADRC's five loop bandwidths w_c and its observer ratio; a test requires "
          "each to change a run): the "

@@ -22,7 +22,9 @@ def test_every_shipped_controller_declares_its_free_gains():
     scn = load_scenario("case1-light")
     assert ("gains", "st_L") in free_gains(scn, "bhosm")
     assert ("gains", "st_L") not in free_gains(scn, "flc")
-    observers = {"Gamma_vk", "Gamma1", "Gamma2", "Gamma3", "Gamma4"}
+    # the flight-path and attitude observers have boundary layers in case1-light: their Gamma
+    # stays fixed (a budget choice, measured: aardock.tuning's docstring)
+    observers = {"Gamma_vk", "Gamma1", "Gamma4"}
     assert {f for _, f in free_gains(scn, "flc")} == {"H1", "H2", "H3", "H4", "H_vk", "ref_order"} | observers
     # BHOSM's rate law is super-twisting, with no linear gain: H4 is not one of its gains
     assert {f for _, f in free_gains(scn, "bhosm")} == (

@@ -4,17 +4,24 @@ Procedure (the same for every controller, in code so that nobody tunes one by ha
 
 1. **Free gains.** Each controller declares its free gains (``free_gains``): for BHOSM and FLC
    the cascade's loop gains H1-H3 and H_vk, the order of the drogue feedforward (ref_order)
-   and the super-twisting observers' gains Gamma_vk, Gamma1-Gamma4 (Table 1's HOSMO bounds:
-   the observers are part of the method, as ADRC's observer bandwidths are part of ADRC; an
-   observer with a boundary layer is linear inside it with the bandwidth ``observer_bw``
-   whatever its Gamma, but its layer, phi = 1.1 Gamma / w^2, is thin, and outside it Gamma
-   bounds the estimate's rate, so its Gamma stays free), plus
+   and the Gamma of each super-twisting observer without a boundary layer (Table 1's HOSMO
+   bounds: the observers are part of the method, as ADRC's observer bandwidths are part of
+   ADRC), plus
    the rate-loop gain H4 for FLC and the super-twisting constant st_L and its boundary layer
    (and, with the command filter on, its compensating signal's decay cf_gain_radps) for BHOSM
    (BHOSM's rate law has no linear gain: H4 is not a gain of BHOSM, and a free gain that
    changes nothing only thins the optimiser's budget; ``test_tuning`` flies each free gain
    changed alone and requires the run to change), every field of ``[controller.lqr]`` for LQR
-   and every numeric field of ``[controller.adrc]`` for ADRC. A field left unset
+   and every numeric field of ``[controller.adrc]`` for ADRC.
+   The Gamma of an observer with a boundary layer (``observer_bw`` > 0; in the shipped cases
+   the flight-path and attitude observers, 40 rad/s) is not free, and this is a choice of
+   budget, not because it changes nothing: such an observer is linear with bandwidth w inside
+   its layer phi = 1.1 Gamma / w^2, which is thin, and outside it Gamma bounds the estimate's
+   rate. Measured in the realistic world at a budget of 120 trials (40 + 40 training runs,
+   validation as in step 5): with these two Gammas free as well (12 dimensions for BHOSM), the
+   chosen set's validation J was 0.841 (S 0.39) against 0.746 (S 0.46) without them, and it
+   docked 77 against 89 of 100 case1-light-real runs (turbulence seeds 6000-6099). At this
+   budget the search gains less from the two dimensions than it loses by spreading over them. A field left unset
    (None) whose value another gain defines is tuned from that value: ADRC's controller
    bandwidths w_c default to the H gains of their loops (``control.adrc.bandwidths``), so its
    free gains are the five w_c and wo_ratio, not wo_ratio alone (the observer bandwidths stay
@@ -98,6 +105,12 @@ def free_gains(scn: Scenario, controller: str) -> list[tuple[str, str]]:
         out = list(FREE_GAINS[controller])
         if controller == "bhosm" and g.st_discretization == "implicit":
             out.remove(("gains", "st_boundary_radps"))
+        # the Gamma of an observer with a boundary layer stays fixed: a budget choice, measured
+        # (module docstring, step 1)
+        bw = g.observer_bw if isinstance(g.observer_bw, tuple) else (g.observer_bw,) * 5
+        for w, name in zip(bw, _OBSERVER_GAINS, strict=True):
+            if w > 0.0:
+                out.remove(("gains", name))
         if controller == "bhosm" and g.command_filter:
             # the decay of the rate loop's compensating signal (FLC's is its H4)
             out.append(("gains", "cf_gain_radps"))
