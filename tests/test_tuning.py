@@ -4,6 +4,7 @@ objective for every controller; reproducible; tuned gains written as an inheriti
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -117,6 +118,8 @@ def test_tuning_is_reproducible_and_writes_an_inheriting_scenario(tmp_path):
     assert a["trials"][0] == a["start"]["J"] and a["objective"]["J"] <= a["start"]["J"]
     text = (tmp_path / "a.toml").read_text()
     assert 'base = "tune-short"' in text and "Budget 3 trials" in text
+    # the judging command names the controller: a campaign's default pair would fly these gains in both
+    assert "aardock campaign <this file> --controllers flc --seed N, N other than 1000" in text
     for key, v in a["params"].items():
         assert f"{key.split('.')[1]} = " in text
         assert v > 0
@@ -132,10 +135,17 @@ def test_held_out_campaign_seeds_are_disjoint_from_training():
     (dict(budget=2, out="x.txt"), "must name a .toml scenario file"),
     (dict(budget=2, validate_runs=-1), "validate_runs = -1"),
     (dict(budget=2, validate_runs=2, validate_top=0), "validate_top = 0"),
+    (dict(budget=3, validate_runs=2, validate_top=10), "validate_top = 10 must be <= budget = 3"),
 ])
 def test_bad_tuning_input_is_one_line(kw, msg):
     with pytest.raises(ValueError, match=msg):
         tune(_short(), "flc", progress=False, **kw)
+
+
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs Linux's /proc (a folder no file can be made in)")
+def test_an_unwritable_out_folder_is_refused_before_any_run():
+    with pytest.raises(ValueError, match="cannot write into folder '/proc'"):
+        tune(_short(), "flc", budget=2, train_runs=1, workers=1, progress=False, out="/proc/aardock-x.toml")
 
 
 def test_unknown_controller_is_named():

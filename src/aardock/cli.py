@@ -818,7 +818,9 @@ def build_parser() -> argparse.ArgumentParser:
               "(Optuna CMA-ES, seeded), the same budget and objective (failure rate + 0.1 median R_max/R0 + "
               "0.1 mean surface rate + fraction of runs diverged + mean fraction of the run lost) on training "
               "runs of a campaign seed; writes a scenario file that "
-              "inherits SCENARIO with the tuned gains. Judge it with a campaign of another --seed.",
+              "inherits SCENARIO with the tuned gains (run it with aardock run FILE). Judge it with a "
+              "campaign of another --seed that names the controller (aardock campaign FILE --controllers "
+              "NAME --seed N): another controller would fly these gains.",
               ["aardock tune case1-light-real --controller lqr --budget 60 --train-seeds 20 --out lqr.toml",
                "aardock tune case1-light --controller bhosm --budget 10 --train-seeds 8 --train-seed 7 "
                "--out b.toml --json"])

@@ -73,6 +73,7 @@ budget, seeds, objective and best value in its header.
 from __future__ import annotations
 
 import math
+import tempfile
 import time
 from pathlib import Path
 
@@ -344,6 +345,15 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
             raise ValueError(f"--out {str(out)!r} exists; remove it or choose another name")
         if not out.parent.is_dir():
             raise ValueError(f"--out {str(out)!r}: folder {str(out.parent)!r} does not exist")
+        try:  # writable: found now, not after the whole budget has been flown
+            with tempfile.NamedTemporaryFile(dir=out.parent, prefix=".aardock-write-check-"):
+                pass
+        except OSError as exc:
+            raise ValueError(f"--out {str(out)!r}: cannot write into folder {str(out.parent)!r} "
+                             f"({exc.strerror or exc})") from None
+    if validate_runs > 0 and validate_top > budget:
+        raise ValueError(f"validate_top = {validate_top} must be <= budget = {budget}: it is the number of "
+                         "best training trials flown again on the validation runs")
     check_flight_condition(base)
     extra = _check_training_scenarios(base, also_train_on)
     for scn in extra:
@@ -438,9 +448,10 @@ def tuned_scenario_toml(base: Scenario, result: dict, command: str | None) -> st
                     f"of campaign seed {v['seed']}: trial {v['chosen'] + 1}, validation J = {cv['validation_J']:.4f} "
                     f"(S = {cv['validation']['success_rate']:.3f}); the tuned J above is that trial's on the "
                     "training runs.")
+    seeds = f"{result['train_seed']}" + (f" and {result['validation']['seed']}" if result.get("validation") else "")
     head += [
-        f"# Judge it on held-out seeds: a campaign with a --seed other than {result['train_seed']}"
-        + (f" and {result['validation']['seed']}." if result.get("validation") else "."),
+        f"# Judge it on held-out seeds: aardock campaign <this file> --controllers {c} --seed N, N other "
+        f"than {seeds} (name the controller: another one would fly these gains).",
     ]
     body = {"base": base.name, "name": f"{base.name}-{c}-tuned",
             "description": f"{base.description} [{c} tuned: {result['budget']} trials, train seed "
