@@ -2,17 +2,19 @@
 
 Procedure (the same for every controller, in code so that nobody tunes one by hand):
 
-1. **Free gains.** Each controller declares its free gains (``free_gains``): for BHOSM and FLC
-   the cascade's loop gains H1-H3 and H_vk, the order of the drogue feedforward (ref_order)
-   and the Gamma of each super-twisting observer without a boundary layer (Table 1's HOSMO
-   bounds: the observers are part of the method, as ADRC's observer bandwidths are part of
-   ADRC), plus
-   the rate-loop gain H4 for FLC and the super-twisting constant st_L and its boundary layer
-   (and, with the command filter on, its compensating signal's decay cf_gain_radps) for BHOSM
-   (BHOSM's rate law has no linear gain: H4 is not a gain of BHOSM, and a free gain that
-   changes nothing only thins the optimiser's budget; ``test_tuning`` flies each free gain
-   changed alone and requires the run to change), every field of ``[controller.lqr]`` for LQR
-   and every numeric field of ``[controller.adrc]`` for ADRC.
+1. **Free gains.** Each controller declares its free gains (``free_gains``):
+
+   - BHOSM and FLC: the cascade's loop gains H1-H3 and H_vk, the order of the drogue
+     feedforward (ref_order) and the Gamma of each super-twisting observer without a boundary
+     layer (Table 1's HOSMO bounds: the observers are part of the method, as ADRC's observer
+     bandwidths are part of ADRC);
+   - FLC also its rate-loop gain H4; BHOSM also its super-twisting constant st_L, its boundary
+     layer and, with the command filter on, its compensating signal's decay cf_gain_radps.
+     BHOSM's rate law has no linear gain, so H4 is not one of its gains: a free gain that
+     changes nothing only thins the optimiser's budget (``test_tuning`` flies each free gain
+     changed alone and requires the run to change);
+   - LQR: every field of ``[controller.lqr]``; ADRC: every numeric field of ``[controller.adrc]``.
+
    The Gamma of an observer with a boundary layer (``observer_bw`` > 0; in the shipped cases
    the flight-path and attitude observers, 40 rad/s) is not free, and this is a choice of
    budget, not because it changes nothing: such an observer is linear with bandwidth w inside
@@ -21,11 +23,12 @@ Procedure (the same for every controller, in code so that nobody tunes one by ha
    validation as in step 5): with these two Gammas free as well (12 dimensions for BHOSM), the
    chosen set's validation J was 0.841 (S 0.39) against 0.746 (S 0.46) without them, and it
    docked 77 against 89 of 100 case1-light-real runs (turbulence seeds 6000-6099). At this
-   budget the search gains less from the two dimensions than it loses by spreading over them. A field left unset
-   (None) whose value another gain defines is tuned from that value: ADRC's controller
-   bandwidths w_c default to the H gains of their loops (``control.adrc.bandwidths``), so its
-   free gains are the five w_c and wo_ratio, not wo_ratio alone (the observer bandwidths stay
-   wo_ratio * w_c unless a scenario sets them).
+   budget the search gains less from the two dimensions than it loses by spreading over them.
+
+   A field left unset (None) whose value another gain defines is tuned from that value: ADRC's
+   controller bandwidths w_c default to the H gains of their loops (``control.adrc.bandwidths``),
+   so its free gains are the five w_c and wo_ratio, not wo_ratio alone (the observer bandwidths
+   stay wo_ratio * w_c unless a scenario sets them).
 2. **Search space.** Each free gain g is searched on a log scale over [g0 / 4, 4 g0] around its
    value g0 in the starting scenario, clipped to the field's own validation bounds: the same
    relative range for every controller. An integer field (a structural choice such as
@@ -108,8 +111,7 @@ def free_gains(scn: Scenario, controller: str) -> list[tuple[str, str]]:
             out.remove(("gains", "st_boundary_radps"))
         # the Gamma of an observer with a boundary layer stays fixed: a budget choice, measured
         # (module docstring, step 1)
-        bw = g.observer_bw if isinstance(g.observer_bw, tuple) else (g.observer_bw,) * 5
-        for w, name in zip(bw, _OBSERVER_GAINS, strict=True):
+        for w, name in zip(g.observer_bandwidths, _OBSERVER_GAINS, strict=True):
             if w > 0.0:
                 out.remove(("gains", name))
         if controller == "bhosm" and g.command_filter:

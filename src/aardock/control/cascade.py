@@ -186,7 +186,7 @@ def cascade_params(record, scn, dt_s: float) -> None:
         lo, hi, _, _, rate = actuator_arrays(scn, load_aircraft(scn.receiver.aircraft))
         record["cf_lo"], record["cf_hi"] = lo[:3], hi[:3]
         record["cf_rate"] = np.minimum(rate[:3], 1e6)  # no rate limit: 1e6 rad/s, never reached
-    bw = g.observer_bw if isinstance(g.observer_bw, tuple) else (g.observer_bw,) * 5
+    bw = g.observer_bandwidths
     bw11 = [bw[0], bw[1], bw[1], bw[2], bw[2], bw[3], bw[3], bw[3], bw[4], bw[4], bw[4]]
     gam = record["Gamma"]
     record["observer_phi"] = [1.1 * gam[i] / (w * w) if w > 0 else 0.0 for i, w in enumerate(bw11)]

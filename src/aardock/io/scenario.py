@@ -212,6 +212,12 @@ class Gains(StrictModel):
                              "st_discretization = 'implicit' (the implicit law needs no boundary layer)")
         return self
 
+    @property
+    def observer_bandwidths(self) -> tuple[float, float, float, float, float]:
+        """``observer_bw`` per loop, [Vk, X1, X2, X3, X4] (a single value repeated)."""
+        bw = self.observer_bw
+        return bw if isinstance(bw, tuple) else (bw,) * 5
+
     @field_validator("observer_bw")
     @classmethod
     def _bw_bounded(cls, v):
