@@ -38,7 +38,18 @@ def main():
         res = simulate(scn, "bhosm", setup=setup)
         best = min(best, time.perf_counter() - t0)
     print(f"build (trim, hose settling, gust field): {build_s * 1e3:.0f} ms")
-    print(f"docking loop, 100 s (5000 steps, {res.rows} logged): {best * 1e3:.1f} ms")
+    print(f"docking loop, 100 s (5000 steps, {res.rows} logged, hose_substeps = "
+          f"{scn.timing.hose_substeps}): {best * 1e3:.1f} ms")
+    # the same run with two hose substeps (the default, and the realistic world's), side by side
+    two = scn.with_updates(timing={"hose_substeps": 2})
+    setup2 = build(two)
+    simulate(two, "bhosm", setup=setup2)
+    best2 = float("inf")
+    for _ in range(5):
+        t0 = time.perf_counter()
+        simulate(two, "bhosm", setup=setup2)
+        best2 = min(best2, time.perf_counter() - t0)
+    print(f"the same run with hose_substeps = 2: {best2 * 1e3:.1f} ms (ratio {best / best2:.2f})")
     js = jsbsim_f16_seconds()
     if js is None:
         print("jsbsim not installed (pip install '.[bench]'): no ratio")
@@ -46,6 +57,7 @@ def main():
     print(f"JSBSim F-16 alone, 100 s at 120 Hz: {js * 1e3:.1f} ms")
     print(f"ratio aardock docking loop / JSBSim bare aircraft: {best / js:.2f} (goal < 1)")
     print(f"ratio incl. build: {(best + build_s) / js:.2f}")
+    print(f"ratio with hose_substeps = 2: {best2 / js:.2f}")
 
 
 if __name__ == "__main__":

@@ -1,11 +1,18 @@
 """Is a cheaper step accurate enough? Docking metrics of a cheaper setting against the reference
-setting over many turbulence seeds, paired seed by seed (paper's world, case2-moderate).
+setting over many turbulence seeds, paired seed by seed, each controller flying its own tuned set.
 
     PYTHONPATH=src python benchmarks/sensitivity_step.py [--seeds 200] [--setting hose_substeps=1]
+        [--scenario case2-moderate] [--controllers bhosm,flc,lqr,adrc] [--workers 2] [--write]
 
-A cheaper choice is kept only if (a) each controller's success rate (R <= R0 over the window,
-no divergence) with it lies inside the Wilson 95 % interval of the reference's, and (b) the
-median over seeds of |R_max(cheap) - R_max(reference)| is below 1 mm.
+The reference is the field's default in the scenario model (``timing.hose_substeps``: 2), flown
+against the cheap setting whatever the scenario file itself sets.
+
+Each controller flies the controller section of its tuned file for the scenario's world
+(`case2-moderate-<controller>-tuned` in the paper's world, `case2-moderate-real-<controller>-tuned`
+in the realistic one, a scenario whose name ends in "-real"), so that a controller is not judged
+with another's gains. A cheaper choice is kept only if (a) each controller's success rate (R <= R0
+over the window, no divergence) with it lies inside the Wilson 95 % interval of the reference's,
+and (b) the median over seeds of |R_max(cheap) - R_max(reference)| is below 1 mm (issue criteria).
 """
 
 from __future__ import annotations
@@ -15,63 +22,97 @@ import time
 
 import numpy as np
 
+R0 = 0.3
+SEED0 = 1000
 
-def run(scn, controller):
+
+def _world(scenario: str) -> str:
+    return "realistic" if scenario.endswith("-real") else "paper"
+
+
+def _tuned(scenario: str, kind: str) -> str:
+    return f"case2-moderate{'-real' if _world(scenario) == 'realistic' else ''}-{kind}-tuned"
+
+
+def _job(args):
+    """R_max [m] (inf when diverged) of each seed, reference and cheap setting, one controller."""
+    scenario, kind, field, ref_value, value, seeds = args
     from aardock.io.results import metrics_of
+    from aardock.io.scenario import load_scenario
     from aardock.sim import simulate
 
-    m = metrics_of(simulate(scn, controller, log=False))
-    return m["R_max_m"], (not m["diverged"]) and m["R_max_m"] <= 0.3
+    ctrl = load_scenario(_tuned(scenario, kind)).model_dump(exclude_unset=True)["controller"]
+    base = load_scenario(scenario).with_updates(controller=ctrl)
+    out = []
+    for s in seeds:
+        scn = base.with_updates(flows={"seed": s})
+        pair = []
+        for cfg in (scn.with_updates(timing={field: ref_value}), scn.with_updates(timing={field: value})):
+            m = metrics_of(simulate(cfg, kind, log=False))
+            pair.append(np.inf if m["diverged"] else float(m["R_max_m"]))
+        out.append(pair)
+    return kind, seeds, out
 
 
 def main():
     from aardock.campaign import wilson_interval
-    from aardock.io.scenario import load_scenario
+    from aardock.io.scenario import Timing, load_scenario
+    from aardock.parallel import process_pool
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--seeds", type=int, default=200)
     ap.add_argument("--scenario", default="case2-moderate")
+    ap.add_argument("--controllers", default="bhosm,flc,lqr,adrc")
     ap.add_argument("--setting", default="hose_substeps=1", help="timing field=value of the cheap setting")
+    ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--write", action="store_true", help="write the result into docs/PERFORMANCE.md")
     a = ap.parse_args()
     field, value = a.setting.split("=")
     base = load_scenario(a.scenario)
     cheap_value = type(getattr(base.timing, field))(value)
+    ref_value = Timing.model_fields[field].default
+    kinds = [k.strip() for k in a.controllers.split(",") if k.strip()]
+    seeds = list(range(SEED0, SEED0 + a.seeds))
+    chunks = [seeds[i::4] for i in range(4)]
     t0 = time.perf_counter()
+    pairs = {k: {} for k in kinds}
+    with process_pool(a.workers) as ex:
+        for kind, ss, out in ex.map(_job, [(a.scenario, k, field, ref_value, cheap_value, c)
+                                         for k in kinds for c in chunks]):
+            pairs[kind].update(zip(ss, out, strict=True))
     lines = []
-    for k in ("bhosm", "flc"):
-        ref_R, ref_ok, ch_R, ch_ok = [], [], [], []
-        for i in range(a.seeds):
-            scn = base.with_updates(flows={"seed": 1000 + i})
-            r, ok = run(scn, k)
-            ref_R.append(r)
-            ref_ok.append(ok)
-            r, ok = run(scn.with_updates(timing={field: cheap_value}), k)
-            ch_R.append(r)
-            ch_ok.append(ok)
-        ref_R, ch_R = np.array(ref_R), np.array(ch_R)
+    for k in kinds:
+        ref_R = np.array([pairs[k][s][0] for s in seeds])
+        ch_R = np.array([pairs[k][s][1] for s in seeds])
+        ref_ok, ch_ok = int(np.sum(ref_R <= R0)), int(np.sum(ch_R <= R0))
         finite = np.isfinite(ref_R) & np.isfinite(ch_R)
         dR = np.abs(ch_R[finite] - ref_R[finite])
         n = a.seeds
-        lo, hi = wilson_interval(int(sum(ref_ok)), n)
-        p_ch = sum(ch_ok) / n
-        keep = lo <= p_ch <= hi and float(np.median(dR)) < 1e-3
-        lines.append(f"{k}: success reference {sum(ref_ok)}/{n} (Wilson 95 % [{lo:.3f}, {hi:.3f}]), "
-              f"{field} = {cheap_value}: {sum(ch_ok)}/{n}; |dR_max| median {1e3 * np.median(dR):.3f} mm, "
-              f"p95 {1e3 * np.percentile(dR, 95):.3f} mm, max {1e3 * dR.max():.3f} mm "
-              f"({finite.sum()} finite pairs) -> {'within' if keep else 'OUTSIDE'} the criteria")
-    lines.append(f"{4 * a.seeds} runs in {time.perf_counter() - t0:.0f} s")
+        lo, hi = wilson_interval(ref_ok, n)
+        med = float(np.median(dR)) if dR.size else np.inf
+        keep = lo <= ch_ok / n <= hi and med < 1e-3
+        spread = (f"p95 {1e3 * np.percentile(dR, 95):.3f} mm, max {1e3 * dR.max():.3f} mm"
+                  if dR.size else "no finite pair")
+        lines.append(f"{k}: success reference ({field} = {ref_value}) {ref_ok}/{n} (Wilson 95 % [{lo:.3f}, {hi:.3f}]), "
+                     f"{field} = {cheap_value}: {ch_ok}/{n}; diverged {int(np.sum(~np.isfinite(ref_R)))} -> "
+                     f"{int(np.sum(~np.isfinite(ch_R)))}; |dR_max| median {1e3 * med:.3f} mm, {spread} "
+                     f"({finite.sum()} finite pairs) -> {'within' if keep else 'OUTSIDE'} the criteria")
+    lines.append(f"{2 * len(kinds) * a.seeds} runs in {time.perf_counter() - t0:.0f} s on {a.workers} processes")
     print("\n".join(lines))
     if a.write:
         from _doc_section import write_section
 
-        ref = getattr(base.timing, field)
-        text = [f"## Cheaper step? `timing.{field}` {ref} -> {cheap_value} (`benchmarks/sensitivity_step.py`)", "",
-                f"{a.scenario} (paper's world), turbulence seeds 1000..{999 + a.seeds}, each run twice (reference "
-                f"and cheap setting), metrics-only loop. Kept only if every controller's success rate stays "
-                "inside the reference's Wilson 95 % interval and the median |dR_max| < 1 mm.", "",
+        ref = ref_value
+        world = _world(a.scenario)
+        text = [f"## Cheaper step? `timing.{field}` {ref} -> {cheap_value}, {a.scenario} "
+                f"(`benchmarks/sensitivity_step.py`)", "",
+                f"{a.scenario} ({'the paper' if world == 'paper' else 'the realistic'} world), each controller "
+                f"with its own tuned set (`{_tuned(a.scenario, '<controller>')}`), turbulence seeds "
+                f"{SEED0}..{SEED0 + a.seeds - 1}, each run twice (reference and cheap setting), metrics-only loop. "
+                "Kept only if every controller's success rate stays inside the reference's Wilson 95 % interval "
+                "and the median |dR_max| < 1 mm.", "",
                 "```", *lines, "```"]
-        print("wrote", write_section(f"sensitivity:{field}={cheap_value}", "\n".join(text)))
+        print("wrote", write_section(f"sensitivity:{field}={cheap_value}:{a.scenario}", "\n".join(text)))
 
 
 if __name__ == "__main__":

@@ -72,6 +72,19 @@ def test_wilson_interval_against_hand_computation():
     assert wilson_interval(10, 10)[1] == pytest.approx(1.0, abs=1e-12)
 
 
+@pytest.mark.parametrize("n", [10, 200, 500, 1000])
+def test_wilson_bounds_at_none_and_all_are_exact(n):
+    # closed form at p = 0: [0, z^2 / (n + z^2)]; at p = 1 its mirror. The bound that is 0 (1)
+    # must be exactly that, or an observed rate of 0 (1) falls outside its own interval
+    z = 1.959963984540054
+    lo, hi = wilson_interval(0, n)
+    assert lo == 0.0 and lo <= 0 / n <= hi
+    assert hi == pytest.approx(z * z / (n + z * z), rel=1e-12)
+    lo, hi = wilson_interval(n, n)
+    assert hi == 1.0 and lo <= n / n <= hi
+    assert lo == pytest.approx(n / (n + z * z), rel=1e-12)
+
+
 @pytest.mark.parametrize("runs", [0, -3])
 def test_fewer_than_one_run_is_rejected(short, tmp_path, runs):
     with pytest.raises(ValueError, match="runs"):

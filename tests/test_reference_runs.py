@@ -55,7 +55,9 @@ def test_realistic_scenario_with_every_option_off_reproduces_the_reference(case,
 
     real = load_scenario(f"{case}-real")
     assert world_of(real) == "realistic"
-    off = real.with_updates(**REALISM_OFF)
+    # the realistic scenarios keep two hose substeps where the paper's take one (a numerical
+    # choice, measured per world in docs/PERFORMANCE.md, not a realism option): fly the paper's
+    off = real.with_updates(**REALISM_OFF, timing={"hose_substeps": load_scenario(case).timing.hose_substeps})
     assert world_of(off) == "paper"
     ref = np.load(REF / f"{case}-{controller}.npz")
     ds = aardock.simulate(off, controller)

@@ -399,7 +399,11 @@ def wilson_interval(successes: int, n: int, z: float = 1.959963984540054) -> tup
     den = 1.0 + z * z / n
     centre = (p + z * z / (2 * n)) / den
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return (max(0.0, centre - half), min(1.0, centre + half))
+    # at p = 0 (p = 1) the lower (upper) bound is exactly 0 (1); its round-off (1.7e-18 at
+    # 0 of 200) would put a rate of 0 outside the interval that should hold it
+    lo = 0.0 if successes == 0 else max(0.0, centre - half)
+    hi = 1.0 if successes == n else min(1.0, centre + half)
+    return (lo, hi)
 
 
 def _with_status(df: pd.DataFrame) -> pd.DataFrame:
