@@ -106,7 +106,7 @@ def main():
         world = _world(a.scenario)
         text = [f"## Cheaper step? `timing.{field}` {ref} -> {cheap_value}, {a.scenario} "
                 f"(`benchmarks/sensitivity_step.py`)", "",
-                f"{a.scenario} ({'the paper' if world == 'paper' else 'the realistic'} world), each controller "
+                f"{a.scenario} ({"the paper's" if world == 'paper' else 'the realistic'} world), each controller "
                 f"with its own tuned set (`{_tuned(a.scenario, '<controller>')}`), turbulence seeds "
                 f"{SEED0}..{SEED0 + a.seeds - 1}, each run twice (reference and cheap setting), metrics-only loop. "
                 "Kept only if every controller's success rate stays inside the reference's Wilson 95 % interval "

@@ -64,7 +64,12 @@ Procedure (the same for every controller, in code so that nobody tunes one by ha
    training J). Seen in the realistic world: a budget of 200 on 20 training runs picked a
    BHOSM set with training J 0.82 (against 0.86 at budget 100) that docked 60 of 100
    held-out runs against 69 for the budget-100 set (about 1.3 sigma apart: a hint, not a
-   proof; the selection bias itself is the reason for this step).
+   proof; the selection bias itself is the reason for this step). With this step, a budget of
+   300 on the shipped 40 + 40 training runs (realistic BHOSM, 10 free gains) reached training J
+   0.787 against 0.834 at 120, but validation J 0.772 against 0.746, and docked 76 against 89
+   of 100 case1-light-real runs (turbulence seeds 6000-6099): past about 120 trials the search
+   fits the training seeds, not the task, so the shipped budgets stay 120 (realistic) and 40
+   (paper).
 6. **Judging** happens elsewhere, on a campaign with a campaign seed other than train_seed and
    train_seed + 1 (held-out seeds); ``disjoint_seeds`` checks that no turbulence seed of it was
    used in training or validation.
