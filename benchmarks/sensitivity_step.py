@@ -104,9 +104,10 @@ def main():
 
         ref = ref_value
         world = _world(a.scenario)
+        where = "the paper's" if world == "paper" else "the realistic"
         text = [f"## Cheaper step? `timing.{field}` {ref} -> {cheap_value}, {a.scenario} "
                 f"(`benchmarks/sensitivity_step.py`)", "",
-                f"{a.scenario} ({"the paper's" if world == 'paper' else 'the realistic'} world), each controller "
+                f"{a.scenario} ({where} world), each controller "
                 f"with its own tuned set (`{_tuned(a.scenario, '<controller>')}`), turbulence seeds "
                 f"{SEED0}..{SEED0 + a.seeds - 1}, each run twice (reference and cheap setting), metrics-only loop. "
                 "Kept only if every controller's success rate stays inside the reference's Wilson 95 % interval "
