@@ -19,6 +19,16 @@ sys.path.insert(0, os.path.dirname(__file__))
 from _jsbsim_ref import jsbsim_f16_seconds  # noqa: E402
 
 
+def best_run(simulate, scn, setup, repeats: int = 5):
+    """Best wall time [s] of ``repeats`` BHOSM runs of scn on its prebuilt setup, and the last run."""
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        res = simulate(scn, "bhosm", setup=setup)
+        best = min(best, time.perf_counter() - t0)
+    return best, res
+
+
 def main():
     t0 = time.perf_counter()
     from aardock.io.scenario import load_scenario
@@ -32,23 +42,15 @@ def main():
     t0 = time.perf_counter()
     setup = build(scn)
     build_s = time.perf_counter() - t0
-    best = float("inf")
-    for _ in range(5):
-        t0 = time.perf_counter()
-        res = simulate(scn, "bhosm", setup=setup)
-        best = min(best, time.perf_counter() - t0)
+    best, res = best_run(simulate, scn, setup)
     print(f"build (trim, hose settling, gust field): {build_s * 1e3:.0f} ms")
     print(f"docking loop, 100 s (5000 steps, {res.rows} logged, hose_substeps = "
           f"{scn.timing.hose_substeps}): {best * 1e3:.1f} ms")
     # the same run with two hose substeps (the default, and the realistic world's), side by side
     two = scn.with_updates(timing={"hose_substeps": 2})
     setup2 = build(two)
-    simulate(two, "bhosm", setup=setup2)
-    best2 = float("inf")
-    for _ in range(5):
-        t0 = time.perf_counter()
-        simulate(two, "bhosm", setup=setup2)
-        best2 = min(best2, time.perf_counter() - t0)
+    simulate(two, "bhosm", setup=setup2)  # its first run sets up nothing the timing should see
+    best2, _ = best_run(simulate, two, setup2)
     print(f"the same run with hose_substeps = 2: {best2 * 1e3:.1f} ms (ratio {best / best2:.2f})")
     js = jsbsim_f16_seconds()
     if js is None:

@@ -95,7 +95,8 @@ def main():
         rec = subprocess.run([perf, "record", "-q", "-F", "2000", "-o", data, "-p", str(child.pid), "--",
                               "sleep", str(a.seconds)], capture_output=True, text=True)
         if rec.returncode != 0 or not os.path.exists(data):
-            sys.exit(f"profile_native: perf record failed: {rec.stderr.strip().splitlines()[-1:]}")
+            why = (rec.stderr.strip().splitlines() or [f"exit {rec.returncode}"])[-1]
+            sys.exit(f"profile_native: perf record failed: {why}")
         script = subprocess.run([perf, "script", "-i", data, "-F", "ip,sym"], capture_output=True, text=True)
     finally:
         child.kill()

@@ -132,13 +132,13 @@ def main():
             simulate(scn, "bhosm", setup=setup, **kw)
             loop[mode] = min(loop[mode], (time.perf_counter() - t0) / setup.n_steps * 1e6)
     wind = np.zeros(3)
-    subs = f"{w.hose_substeps} RK4 substep{'s' if w.hose_substeps > 1 else ''}"
+    plural = "s" if w.hose_substeps > 1 else ""
     parts = {
         "plant (RK4, 4 force evaluations)": _best(_plant, x0, setup.u0, wind, np.zeros(3), rho, w.g_mps2,
                                                   w.ac_true, w.dt_s),
         "flows at the receiver (gusts, wake sampled on the airframe)": _best(_receiver_flows, w, x0),
         "flows at the hose nodes (21 nodes)": _best(_node_flows, w, x0, setup.hose_pos),
-        f"hose ({subs}, 20 links)": _best(_hose, w, setup.hose_pos, setup.hose_vel,
+        f"hose ({w.hose_substeps} RK4 substep{plural}, 20 links)": _best(_hose, w, setup.hose_pos, setup.hose_vel,
                                                                  np.zeros_like(setup.hose_pos)),
     }
     sp = setup.sensors
@@ -169,7 +169,7 @@ def main():
                f"Machine: {_cpu_name()}, {_cores()} cores, {platform.system()} {platform.machine()}; Python "
                f"{platform.python_version()}, numba {numba.__version__}, aardock {aardock.__version__}.", "",
                f"Scenario case2-moderate (paper's world), BHOSM, dt = 0.02 s, 20-link hose, "
-               f"{w.hose_substeps} hose substep{'s' if w.hose_substeps > 1 else ''} per step; best of 5 "
+               f"{w.hose_substeps} hose substep{plural} per step; best of 5 "
                "repetitions of 5,000 calls of each part in its own compiled loop; the whole loop best of 9, "
                "as `simulate` runs it (with its set-up of the run's arrays).", "", table]
         print("wrote", write_section("profile_step", "\n".join(doc)))

@@ -102,10 +102,8 @@ def main():
     if a.write:
         from _doc_section import write_section
 
-        ref = ref_value
-        world = _world(a.scenario)
-        where = "the paper's" if world == "paper" else "the realistic"
-        text = [f"## Cheaper step? `timing.{field}` {ref} -> {cheap_value}, {a.scenario} "
+        where = "the paper's" if _world(a.scenario) == "paper" else "the realistic"
+        text = [f"## Cheaper step? `timing.{field}` {ref_value} -> {cheap_value}, {a.scenario} "
                 f"(`benchmarks/sensitivity_step.py`)", "",
                 f"{a.scenario} ({where} world), each controller "
                 f"with its own tuned set (`{_tuned(a.scenario, '<controller>')}`), turbulence seeds "
