@@ -187,6 +187,22 @@ def test_semi_infinite_leg_matches_quadrature_of_biot_savart(P, A, E, rc):
     np.testing.assert_allclose(got, ref, rtol=1e-7, atol=1e-9)
 
 
+@settings(max_examples=200, deadline=None)
+@given(P=st.tuples(coord, coord, coord), x0=coord, z0=coord, half=st.floats(0.1, 20.0),
+       gamma=st.floats(-400, 400), rc_bound=st.floats(0.01, 2.0), rc_leg=st.floats(0.01, 2.0))
+def test_horseshoe_equals_its_three_general_segments_bit_for_bit(P, x0, z0, half, gamma,
+                                                                 rc_bound, rc_leg):
+    from aardock.flows.wake import _horseshoe
+
+    ref = np.zeros(3)
+    segment_velocity(*P, x0, -half, z0, x0, half, z0, gamma, rc_bound, ref)
+    semi_infinite_velocity(*P, x0, half, z0, -1.0, 0.0, 0.0, gamma, rc_leg, ref)
+    semi_infinite_velocity(*P, x0, -half, z0, -1.0, 0.0, 0.0, -gamma, rc_leg, ref)
+    got = np.zeros(3)
+    _horseshoe(*P, x0, z0, half, gamma, rc_bound, rc_leg, got)
+    assert np.array_equal(np.abs(got), np.abs(ref)) and np.array_equal(got + 0.0, ref + 0.0)
+
+
 def test_growing_core_is_floored_at_the_constant_core_and_grows_as_sqrt_age():
     from aardock.flows.wake import core_radius
 

@@ -167,11 +167,48 @@ def core_radius(aft_m, params):
 
 @njit(cache=True)
 def _horseshoe(x, y, z, x0, z0, half, gamma, rc_bound, rc_leg, out3):
-    # bound vortex -half -> +half along +y at (x0, z0); right leg from (x0, +half) to -x inf;
-    # left leg from -x inf to (x0, -half) == minus a semi-infinite leg from (x0, -half) to -x.
-    segment_velocity(x, y, z, x0, -half, z0, x0, half, z0, gamma, rc_bound, out3)
-    semi_infinite_velocity(x, y, z, x0, half, z0, -1.0, 0.0, 0.0, gamma, rc_leg, out3)
-    semi_infinite_velocity(x, y, z, x0, -half, z0, -1.0, 0.0, 0.0, -gamma, rc_leg, out3)
+    """Add the velocity of one horseshoe at (x, y, z) to ``out3`` (m/s): the bound vortex from
+    (x0, -half, z0) to (x0, +half, z0) along +y, the right leg from (x0, +half, z0) to -x inf,
+    the left leg from -x inf to (x0, -half, z0) (minus a semi-infinite leg from there along -x).
+
+    ``segment_velocity`` and ``semi_infinite_velocity`` with the axis-aligned directions put
+    in: dl = (0, 2 half, 0) and e = (-1, 0, 0) make the cross products dl x rA = 2 half
+    (raz, 0, -rax) and e x rA = (0, raz, -ray), and the bound vortex's ends are the legs'
+    starts, so the three segments share rax, raz and two distances. Every dropped term is a
+    product with an exact zero or one, so for finite inputs the sum equals the three general
+    calls' bit for bit (``tests/test_wake.py`` checks it); it does a third of their work.
+    """
+    k4pi = 4.0 * math.pi
+    rax = x - x0
+    raz = z - z0
+    ray_l = y + half  # from the left end (x0, -half, z0)
+    ray_r = y - half  # from the right end (x0, +half, z0)
+    rax2 = rax * rax
+    ra_l = math.sqrt(rax2 + ray_l * ray_l + raz * raz)
+    ra_r = math.sqrt(rax2 + ray_r * ray_r + raz * raz)
+    # bound vortex, A = left end, B = right end
+    dly = half + half
+    l = math.sqrt(dly * dly)
+    cx = dly * raz
+    cz = -(dly * rax)
+    h2 = (cx * cx + cz * cz) / (l * l)
+    cos_a = 0.0 if ra_l == 0.0 else (dly * ray_l) / (l * ra_l)
+    cos_b = 0.0 if ra_r == 0.0 else (dly * ray_r) / (l * ra_r)
+    k = gamma / k4pi * (cos_a - cos_b) / ((h2 + rc_bound * rc_bound) * l)
+    out3[0] += k * cx
+    out3[2] += k * cz
+    # legs along e = (-1, 0, 0): e x rA = (0, raz, -ray), h^2 = raz^2 + ray^2, cos = -rax / ra
+    rc2 = rc_leg * rc_leg
+    for sgn in range(2):
+        if sgn == 0:
+            ray, ra, g = ray_r, ra_r, gamma
+        else:
+            ray, ra, g = ray_l, ra_l, -gamma
+        h2 = raz * raz + ray * ray
+        cos_a = 0.0 if ra == 0.0 else -rax / ra
+        k = g / k4pi * (cos_a + 1.0) / (h2 + rc2)
+        out3[1] += k * raz
+        out3[2] += k * -ray
 
 
 @njit(cache=True)
