@@ -23,7 +23,7 @@ SRC = Path(aardock.__file__).parent
 def _is_njit(dec: ast.expr) -> bool:
     target = dec.func if isinstance(dec, ast.Call) else dec
     name = target.attr if isinstance(target, ast.Attribute) else getattr(target, "id", "")
-    return name in ("njit", "jit")
+    return name in ("njit", "jit", "kernel")  # kernel: aardock.compiled
 
 
 def _record_of_temporary(node: ast.AST) -> bool:

@@ -7,8 +7,9 @@ The paper (Su et al. 2018) gives no actuator data; the limits and lags are scena
 import math
 
 import numpy as np
-from numba import njit
 from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from ..compiled import kernel
 
 AILERON = 0
 ELEVATOR = 1
@@ -125,7 +126,7 @@ def actuator_arrays(spec):
     return lo, hi, tau
 
 
-@njit(cache=True)
+@kernel
 def servo_step(cmd, state, lo, hi, tau_up, tau_down, rate, dt, sat_time):
     """Advance rate-limited first-order servos one step of ``dt`` seconds, in place (exact).
 

@@ -47,9 +47,9 @@ Bandwidths: ``[controller.adrc]`` (``control.adrc_gains``), one w_c and one w_o 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 from scipy.linalg import expm
 
+from ..compiled import kernel
 from ..records import Field, dtype_of
 from . import cascade
 from .adrc_gains import LOOPS, WO_MAX
@@ -130,7 +130,7 @@ def build_params(scn) -> np.ndarray:
     return rec
 
 
-@njit(cache=True)
+@kernel
 def eso_step(phi, w0, w1, xhat, fhat, x0, bu0, x1, bu1):
     """One exact step of one ESO: returns (x^, F^) at step k from step k-1 (``eso_matrices``)."""
     xn = (phi[0, 0] * xhat + phi[0, 1] * fhat + w0[0, 0] * x0 + w0[0, 1] * bu0
@@ -140,7 +140,7 @@ def eso_step(phi, w0, w1, xhat, fhat, x0, bu0, x1, bu1):
     return xn, fn
 
 
-@njit(cache=True)
+@kernel
 def eso_update(p, s, u_applied, rho, ac):
     """Advance every ESO from the previous sample to this one (call after
     ``cascade.read_measurement``, before the laws; u_applied: the input held over the step).
@@ -177,7 +177,7 @@ def eso_update(p, s, u_applied, rho, ac):
     s.observer_ready = 1.0
 
 
-@njit(cache=True)
+@kernel
 def init(p, s, meas, u0, rho, g, ac):
     """Start from the first measurement (``cascade.cascade_init``: x^ at the measured state,
     F^ at the model's lumped terms for the trim controls)."""
@@ -190,7 +190,7 @@ def init(p, s, meas, u0, rho, g, ac):
     s.bvk_prev = 0.0
 
 
-@njit(cache=True)
+@kernel
 def step(p, s, meas, u_applied, tracking, station_yz, vk_ref, rho, ac, u_out, out):
     """One ADRC sample: ESOs, eq-12 command, outer loops and rate loop on w_c (no cross terms)."""
     cascade.read_measurement(meas, s)

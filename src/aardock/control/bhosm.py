@@ -14,8 +14,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from ..compiled import kernel
 from ..records import Field, dtype_of
 from . import cascade
 from .cascade import CASCADE_OUTPUT, CASCADE_PARAM_FIELDS, CASCADE_STATE
@@ -47,7 +47,7 @@ def build_params(scn) -> np.ndarray:
     return rec
 
 
-@njit(cache=True)
+@kernel
 def super_twisting_terms(e, phi):
     """(sig(e)^1/2, sign(e)) of the super-twisting law, or inside a boundary layer |e| < phi
     their continuous replacements (e / sqrt(phi), e / phi), which meet the exact ones at
@@ -57,7 +57,7 @@ def super_twisting_terms(e, phi):
     return sig(e, 0.5), sgn(e)
 
 
-@njit(cache=True)
+@kernel
 def implicit_super_twisting(e, z, a, b, h):
     """One step of the implicitly discretised super-twisting law; returns (w, z_next).
 
@@ -94,7 +94,7 @@ def implicit_super_twisting(e, z, a, b, h):
     return b * r * zeta + z_next, z_next
 
 
-@njit(cache=True)
+@kernel
 def rate_law(p, s, cross, u_out):
     """Eq 23: the super-twisting rate loop (after ``cascade.outer_loops``)."""
     X, B3, B4, v3, v3b, e3 = s.X, s.B3, s.B4, s.v3, s.v3b, s.e3
@@ -124,13 +124,13 @@ def rate_law(p, s, cross, u_out):
         cascade.command_filter(p, s, u_out)
 
 
-@njit(cache=True)
+@kernel
 def init(p, s, meas, u0, rho, g, ac):
     """Start the controller from the first measurement (see ``cascade.cascade_init``)."""
     cascade.cascade_init(p, s, meas, u0, rho, g, ac)
 
 
-@njit(cache=True)
+@kernel
 def step(p, s, meas, u_applied, tracking, station_yz, vk_ref, rho, ac, u_out, out):
     """One BHOSM sample: observers, eq-12 command, outer loops, super-twisting rate loop."""
     cross = p.cross_terms != 0.0

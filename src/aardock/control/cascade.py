@@ -38,8 +38,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from ..compiled import kernel
 from ..receiver.affine import loop_matrices, lumped_disturbances, virtual_input, zero_lift_alpha
 from ..receiver.flightpath import FLIGHT_STATE
 from ..records import Field, dtype_of
@@ -193,7 +193,7 @@ def cascade_params(record, scn, dt_s: float) -> None:
 
 
 # ---- compiled pieces ---------------------------------------------------------------------
-@njit(cache=True)
+@kernel
 def measured_loop_states(fs, x, out):
     """Loop states [Vk, y, z, chi, gamma, alpha_k, beta_k, mu, p, q, r] from measurements."""
     out[0], out[1], out[2] = fs.Vk, x[1], x[2]
@@ -202,7 +202,7 @@ def measured_loop_states(fs, x, out):
     out[8], out[9], out[10] = x[10], x[11], x[12]
 
 
-@njit(cache=True)
+@kernel
 def t_jacobian_cross(fs, ac, B2, e2c, e2g, out3):
     """c3 = (B2 J)^T e2 / |B2 J|^2 with J = dt/d[alpha, beta, mu] (2 x 3, beta column zero)."""
     a = fs.alpha_k - zero_lift_alpha(ac)
@@ -218,13 +218,13 @@ def t_jacobian_cross(fs, ac, B2, e2c, e2g, out3):
     out3[2] = (m02 * e2c + m12 * e2g) / lam
 
 
-@njit(cache=True)
+@kernel
 def read_measurement(meas, s):
     """Fill the state's measured plant vector, DCM and flight state from the measurement."""
     measured_flight_state(meas, s.xm, s.C, s.fs)
 
 
-@njit(cache=True)
+@kernel
 def cascade_init(p, s, meas, u0, rho, g, ac):
     """Start the observers at the measured state, each disturbance estimate at the model's
     lumped term (App. B) for the trim controls u0 in still air."""
@@ -250,7 +250,7 @@ def cascade_init(p, s, meas, u0, rho, g, ac):
         s.probe_arm_yz[i] = C[j, 0] * ac.probe_body_m[0] + C[j, 1] * ac.probe_body_m[1] + C[j, 2] * ac.probe_body_m[2]
 
 
-@njit(cache=True)
+@kernel
 def docking_reference(p, s, meas, ac, tracking, station_yz):
     """Eq 12: CG command = drogue - R_IB p_bp, with R_IB p_bp low-passed (time constant
     probe_arm_tau_s; 0 = the arm at the start of the run, held). The drogue comes from the relative-navigation
@@ -274,7 +274,7 @@ def docking_reference(p, s, meas, ac, tracking, station_yz):
         s.yz_target[i] = s.yz_ref[i] if tracking else station_yz[i]
 
 
-@njit(cache=True)
+@kernel
 def loop_inputs(s, u_applied, rho, ac):
     """The input term B u of every loop at this sample, into s.bu (after
     ``measured_loop_states``): B1 X2, B2 t, B3 X4 from the measured states, BVk dT and B4 Uact
@@ -291,7 +291,7 @@ def loop_inputs(s, u_applied, rho, ac):
     return bvk
 
 
-@njit(cache=True)
+@kernel
 def observer_update(p, s, u_applied, rho, ac):
     """Advance every HOSMO from the previous step to this one (eqs 16, 19, 22, 25, 28).
 
@@ -322,7 +322,7 @@ def observer_update(p, s, u_applied, rho, ac):
     s.observer_ready = 1.0
 
 
-@njit(cache=True)
+@kernel
 def outer_loops(p, s, tracking, vk_ref, rho, ac, cross, u_out, out):
     """Every loop above the rate loop, for the measured state already read into s.
 
@@ -509,7 +509,7 @@ def outer_loops(p, s, tracking, vk_ref, rho, ac, cross, u_out, out):
     out.cmd_rate_alpha_k, out.cmd_rate_beta_k, out.cmd_rate_mu = dX3c[0], dX3c[1], dX3c[2]
 
 
-@njit(cache=True)
+@kernel
 def command_filter(p, s, u_out):
     """Command-filtered back-stepping at the surfaces (Farrell, Polycarpou, Sharma & Dong,
     IEEE TAC 54(6) 1391-1395, 2009, eqs 8-13), for the rate-loop command u_c in u_out[0:3].
@@ -559,7 +559,7 @@ def command_filter(p, s, u_out):
         s.xi4[i] = a4 * s.xi4[i] + b4 * f4
 
 
-@njit(cache=True)
+@kernel
 def log_estimates(s, out):
     """Copy the disturbance estimates into the logged output record."""
     out.fhat_Vk, out.fhat_y, out.fhat_z = s.fhat[0], s.fhat[1], s.fhat[2]

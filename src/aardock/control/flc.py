@@ -7,8 +7,8 @@ cross terms, and a linear rate loop: Uact = B4^-1 (-F4^ + dnu3/dt - H4 e4).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from ..compiled import kernel
 from ..records import Field, dtype_of
 from . import cascade
 from .cascade import CASCADE_OUTPUT, CASCADE_PARAM_FIELDS, CASCADE_STATE
@@ -30,7 +30,7 @@ def build_params(scn) -> np.ndarray:
     return rec
 
 
-@njit(cache=True)
+@kernel
 def rate_law(p, s, u_out):
     """Eq 48: the linear rate loop (after ``cascade.outer_loops``)."""
     X, B4, v3, v3b = s.X, s.B4, s.v3, s.v3b
@@ -43,13 +43,13 @@ def rate_law(p, s, u_out):
         cascade.command_filter(p, s, u_out)
 
 
-@njit(cache=True)
+@kernel
 def init(p, s, meas, u0, rho, g, ac):
     """Start the controller from the first measurement (see ``cascade.cascade_init``)."""
     cascade.cascade_init(p, s, meas, u0, rho, g, ac)
 
 
-@njit(cache=True)
+@kernel
 def step(p, s, meas, u_applied, tracking, station_yz, vk_ref, rho, ac, u_out, out):
     """One FLC sample: observers, eq-12 command, outer loops (no cross terms), eq 48."""
     cascade.read_measurement(meas, s)

@@ -7,9 +7,10 @@ the gains 1.5 Gamma^(1/2) and 1.1 Gamma are Levant's (1998) choice for |dF/dt| <
 import math
 
 import numpy as np
-from numba import njit
 
 from aardock.control.smc import sgn, sig
+
+from ..compiled import kernel
 
 
 def validate_gains(name, array, strictly_positive=False):
@@ -30,7 +31,7 @@ def validate_gains(name, array, strictly_positive=False):
     return a
 
 
-@njit(cache=True)
+@kernel
 def hosmo_step(xhat, fhat, x, bu, gamma, dt):
     """Advance the super-twisting observer one step of ``dt`` seconds, in place, per component.
 
@@ -47,7 +48,7 @@ def hosmo_step(xhat, fhat, x, bu, gamma, dt):
         fhat[i] += dt * 1.1 * g * sgn(e)
 
 
-@njit(cache=True)
+@kernel
 def hosmo_step_bl(xhat, fhat, x, bu, gamma, phi, dt):
     """``hosmo_step`` with a boundary layer of width phi[i] (phi[i] = 0: the plain observer).
 

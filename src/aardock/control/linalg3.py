@@ -1,9 +1,9 @@
 """Small dense linear algebra for the compiled controller (no allocation)."""
 
-from numba import njit
+from ..compiled import kernel
 
 
-@njit(cache=True)
+@kernel
 def solve3(A, b, out):
     """Solve the 3x3 system A x = b by Cramer's rule into out; returns the determinant."""
     a, bb, c = A[0, 0], A[0, 1], A[0, 2]

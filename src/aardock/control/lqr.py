@@ -78,9 +78,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 from scipy.linalg import expm, solve_discrete_are
 
+from ..compiled import kernel
 from ..receiver.aircraft import aircraft_params, load_aircraft
 from ..receiver.atmosphere import G0
 from ..receiver.frames import dcm_body_to_ned, euler_from_quat, quat_from_euler
@@ -355,20 +355,20 @@ def build_params(scn) -> np.ndarray:
 
 
 # ---- compiled law --------------------------------------------------------------------------
-@njit(cache=True)
+@kernel
 def _wrap(a):
     """An angle in [-pi, pi)."""
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
-@njit(cache=True)
+@kernel
 def _arm_yz(C, probe_b, i):
     """Row 1 + i (east, down) of R_IB p_bp."""
     j = 1 + i
     return C[j, 0] * probe_b[0] + C[j, 1] * probe_b[1] + C[j, 2] * probe_b[2]
 
 
-@njit(cache=True)
+@kernel
 def _fill_state(p, s, meas, tracking, station_yz, vk_ref, ac, out):
     """The augmented state z (module docstring) from the measurement; the integrated errors in
     s.e; the logged errors and commands in out."""
@@ -416,7 +416,7 @@ def _fill_state(p, s, meas, tracking, station_yz, vk_ref, ac, out):
     out.d_phi, out.d_theta, out.d_psi = z[6], z[7], z[8]
 
 
-@njit(cache=True)
+@kernel
 def _feedback(p, s):
     """s.u_raw = u* - K z (unclipped)."""
     nz = p.n_z
@@ -427,7 +427,7 @@ def _feedback(p, s):
         s.u_raw[j] = acc
 
 
-@njit(cache=True)
+@kernel
 def init(p, s, meas, u0, rho, g, ac):
     """Start from the first measurement: past commands at the actuators' start u0; the
     integrators are set at the first step (``_bumpless``), where the station is known."""
@@ -443,7 +443,7 @@ def init(p, s, meas, u0, rho, g, ac):
     s.started = 0.0
 
 
-@njit(cache=True)
+@kernel
 def _bumpless(p, s):
     """Integrators xi minimising |u* - K z(xi) - u0|^2 (least squares over the four inputs:
     K_I xi = u* - K z(0) - u0 through its 3 x 3 normal equations K_I' K_I xi = K_I' r)."""
@@ -466,7 +466,7 @@ def _bumpless(p, s):
         s.z[N_X + i] = s.xi[i]
 
 
-@njit(cache=True)
+@kernel
 def step(p, s, meas, u_applied, tracking, station_yz, vk_ref, rho, ac, u_out, out):
     """One LQR sample (module docstring): state, u = clip(u* - K z), conditional integration."""
     _fill_state(p, s, meas, tracking, station_yz, vk_ref, ac, out)

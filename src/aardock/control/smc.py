@@ -1,9 +1,9 @@
 """Sliding-mode building blocks shared by the observers and controllers."""
 
-from numba import njit
+from ..compiled import kernel
 
 
-@njit(cache=True)
+@kernel
 def sig(x, k):
     """Signed power ``sig(x)^k = |x|^k sign(x)`` of a scalar (Su et al. 2018, eq 23).
 
@@ -17,7 +17,7 @@ def sig(x, k):
     return 0.0
 
 
-@njit(cache=True)
+@kernel
 def sgn(x):
     """Sign of a scalar: +1, -1, or 0 at ``x = 0`` (dimensionless)."""
     if x > 0.0:

@@ -7,10 +7,10 @@ Used by Su et al. 2018 (Remark 1) for every ``d(.)/dt`` in the back-stepping law
 
 import math
 
-from numba import njit
+from ..compiled import kernel
 
 
-@njit(cache=True)
+@kernel
 def fhan(x1, x2, r, h0):
     """Han's time-optimal synthesis function for the discrete double integrator (Han 2009).
 
@@ -32,7 +32,7 @@ def fhan(x1, x2, r, h0):
     return -r * a / d
 
 
-@njit(cache=True)
+@kernel
 def td_step(x1, x2, v, r, h, h0):
     """Advance Han's discrete TD one step of ``h`` seconds, in place, per component i.
 

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
+from ..compiled import kernel
 
 OUT_NONE = 0        # no outcome yet (the attempt is still running)
 OUT_CAPTURED = 1    # through the plane within the capture radius
@@ -37,7 +37,7 @@ OUTCOME_NAMES = {OUT_NONE: "none", OUT_CAPTURED: "captured", OUT_RIM: "rim", OUT
                  OUT_ABORTED: "aborted", OUT_UNFINISHED: "unfinished"}
 
 
-@njit(cache=True)
+@kernel
 def coupling_geometry(probe, drogue, prev_node, axis, radial):
     """Signed distance s [m] of the probe tip from the coupling plane; fills axis (3,) with the
     drogue axis u and radial (3,) with r = (p - x_N) - s u (module docstring)."""
@@ -56,7 +56,7 @@ def coupling_geometry(probe, drogue, prev_node, axis, radial):
     return s
 
 
-@njit(cache=True)
+@kernel
 def crossing_fraction(s_prev, s_now):
     """Fraction f in (0, 1] of the step at which s crosses 0 (s linear over the step), or -1
     when the step is no crossing s_prev > 0 >= s_now."""
@@ -65,7 +65,7 @@ def crossing_fraction(s_prev, s_now):
     return -1.0
 
 
-@njit(cache=True)
+@kernel
 def classify(miss_m, capture_radius_m, canopy_radius_m):
     """Outcome code of a crossing at radial miss miss_m [m]."""
     if miss_m <= capture_radius_m:
@@ -75,7 +75,7 @@ def classify(miss_m, capture_radius_m, canopy_radius_m):
     return OUT_MISSED
 
 
-@njit(cache=True)
+@kernel
 def plane_components(axis, rx, ry, rz):
     """(miss_y, miss_z) [m]: the radial vector on the plane axes e_h = u x e_down / |.| and
     e_v = e_h x u (module docstring)."""
@@ -88,7 +88,7 @@ def plane_components(axis, rx, ry, rz):
     return rx * hx + ry * hy, rx * vx + ry * vy + rz * vz
 
 
-@njit(cache=True)
+@kernel
 def contact_angle(axis, C):
     """Angle [rad] between the probe's axis (body x in NED: C[:, 0]) and the drogue's forward
     axis -u."""
@@ -96,7 +96,7 @@ def contact_angle(axis, C):
     return math.acos(min(1.0, max(-1.0, c)))
 
 
-@njit(cache=True)
+@kernel
 def probe_velocity(x, C, probe_body, out):
     """Inertial velocity [m/s, NED] of the probe tip: C (v_b + omega x r_p), with v_b = x[3:6]
     and omega = x[10:13] (body axes), r_p the tip in body axes."""
@@ -108,7 +108,7 @@ def probe_velocity(x, C, probe_body, out):
         out[i] = C[i, 0] * bx + C[i, 1] * by + C[i, 2] * bz
 
 
-@njit(cache=True)
+@kernel
 def hose_shape(pos, length):
     """(slack measure, deflection) of a hose: length minus the chord |x_N - x_0| [m], and the
     largest distance of a node from the chord line [m] (the hose's transverse excursion)."""

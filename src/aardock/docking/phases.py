@@ -32,8 +32,8 @@ twice.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from ..compiled import kernel
 from ..records import Field, dtype_of
 from .contact import (
     OUT_ABORTED,
@@ -138,12 +138,12 @@ def new_attempts(k: int) -> np.ndarray:
     return a
 
 
-@njit(cache=True)
+@kernel
 def _sat(v, lim):
     return min(lim, max(-lim, v))
 
 
-@njit(cache=True)
+@kernel
 def phase_step(dp, d, att, t, dt, tracking, dist_meas, R_meas, C, push_now, V_t):
     """One step of the phase machine; returns the ground-speed reference [m/s].
 

@@ -13,10 +13,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 from pydantic import BaseModel, ConfigDict, Field
 
 from .. import records
+from ..compiled import kernel
 
 BOW_WAVE_PARAM_FIELDS = (
     records.Field("radius_m", (), "m", "fuselage (half-body far-field) radius a"),
@@ -72,7 +72,7 @@ def bow_wave_stream_function(x, r, U, params):
     return 0.5 * U * np.asarray(r) ** 2 - q / (4.0 * math.pi) * xi / R
 
 
-@njit(cache=True)
+@kernel
 def bow_wave_velocity(p_rel_nose_body, U, params, out3):
     """Perturbation velocity (m/s, body axes) of the receiver's nose at ``p_rel_nose_body`` (m).
 
@@ -100,7 +100,7 @@ def bow_wave_velocity(p_rel_nose_body, U, params, out3):
     out3[2] = k * rz
 
 
-@njit(cache=True)
+@kernel
 def bow_wave_drogue_force(p_rel, U, rho, drogue_radius, drogue_cd, params, out3):
     """Change of drogue drag (N, body axes) due to the bow wave at ``p_rel`` from the nose.
 

@@ -36,10 +36,10 @@ from typing import Literal
 
 import numpy as np
 import scipy.linalg
-from numba import njit
 from pydantic import BaseModel, ConfigDict, Field, StrictInt
 
 from .. import records
+from ..compiled import kernel
 
 FT = 0.3048  # m per ft (exact)
 KT = 1852.0 / 3600.0  # m/s per knot (exact)
@@ -283,7 +283,7 @@ def dryden_filters(V, intensities, wingspan_m, spec: DrydenSpec, Ts) -> np.ndarr
     return rec
 
 
-@njit(cache=True)
+@kernel
 def dryden_init(params, eta, state):
     """Stationary initial state x0 = P0 eta, P0 P0^T = P_inf (eta: 8 standard normals)."""
     P0 = params[0].P0
@@ -294,7 +294,7 @@ def dryden_init(params, eta, state):
         state[i] = acc
 
 
-@njit(cache=True)
+@kernel
 def dryden_advance(params, eta, state):
     """One exact step x <- Ad x + F eta in place (Ad, F block-diagonal; eta: 8 normals)."""
     Ad = params[0].Ad
@@ -315,7 +315,7 @@ def dryden_advance(params, eta, state):
             state[row] = acc
 
 
-@njit(cache=True)
+@kernel
 def dryden_output(params, state, out6):
     """Gust outputs [u, v, w, p, q, r] = C x (m/s, rad/s)."""
     C = params[0].C
@@ -326,7 +326,7 @@ def dryden_output(params, state, out6):
         out6[i] = acc
 
 
-@njit(cache=True)
+@kernel
 def dryden_series(n, params, normals, state, out):
     """Fill out[k] = C x_k for k < n, x_{k+1} = Ad x_k + F normals[k] (normals (n, 8)).
 
@@ -369,7 +369,7 @@ def frozen_gust_field(x_start_m, x_end_m, V, altitude_m, spec: DrydenSpec, dx_m,
     return float(x_start_m), float(dx_m), _series(n, dx_m / V, V, altitude_m, spec, stream)
 
 
-@njit(cache=True)
+@kernel
 def gust_at(x0, dx, table, x, out6):
     """Linear interpolation of a frozen gust table at x (m), clamped to its ends."""
     n = table.shape[0]

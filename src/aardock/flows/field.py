@@ -14,9 +14,10 @@ receiver".
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from aardock.flows.wake import wake_velocity_xyz
+
+from ..compiled import kernel
 
 # Rows of the ``groups`` array (start, stop) of the sample points of each line.
 GROUP_WING = 0
@@ -82,7 +83,7 @@ def receiver_sample_points(
     return points, weights, groups
 
 
-@njit(cache=True)
+@kernel
 def _slope(points, weights, samples, start, stop, axis, comp, acc2):
     # accumulate sum w (s - s_bar) W and sum w (s - s_bar)^2 of one line into acc2
     sw = 0.0
@@ -99,7 +100,7 @@ def _slope(points, weights, samples, start, stop, axis, comp, acc2):
         acc2[1] += weights[i] * d * d
 
 
-@njit(cache=True)
+@kernel
 def effective_wind(points_body, weights, groups, samples_body, W_out3, rates_out3):
     """Uniform wind W (m/s) and wind rates (pw, qw, rw) (rad/s) from samples at the points.
 
@@ -139,7 +140,7 @@ def effective_wind(points_body, weights, groups, samples_body, W_out3, rates_out
     rates_out3[2] = dwy_dx
 
 
-@njit(cache=True)
+@kernel
 def wake_wind_ned(p_ned, tanker_pos_ned, params, out3):
     """Tanker-wake wind (m/s, NED) at ``p_ned`` for a tanker at ``tanker_pos_ned`` (m).
 
@@ -149,7 +150,7 @@ def wake_wind_ned(p_ned, tanker_pos_ned, params, out3):
                       p_ned[2] - tanker_pos_ned[2], params, out3)
 
 
-@njit(cache=True)
+@kernel
 def wake_samples_body(points_body, pos_ned, dcm_bn, tanker_pos_ned, params, samples_out, tmp3):
     """Wake wind in body axes at each receiver point; writes samples_out (M, 3), m/s.
 

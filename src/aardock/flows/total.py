@@ -14,9 +14,9 @@ from the body rates.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from .. import records
+from ..compiled import kernel
 from .bow_wave import bow_wave_velocity
 from .dryden import gust_at
 from .field import effective_wind, wake_samples_body
@@ -55,7 +55,7 @@ def without_turbulence(fp: np.ndarray) -> np.ndarray:
     return out
 
 
-@njit(cache=True)
+@kernel
 def node_winds(pos, tanker_pos, recv_pos, C, nose_body, U, fp, gx0, gdx, gtable, wake_p, bow_p,
                tmp6, tmp3, out):
     """Wind (m/s, NED) at each hose node pos (n, 3) into out (n, 3).
@@ -93,7 +93,7 @@ def node_winds(pos, tanker_pos, recv_pos, C, nose_body, U, fp, gx0, gdx, gtable,
                 out[j, i] += C[i, 0] * tmp3[0] + C[i, 1] * tmp3[1] + C[i, 2] * tmp3[2]
 
 
-@njit(cache=True)
+@kernel
 def receiver_wind(recv_pos, C, tanker_pos, fp, gx0, gdx, gtable, wake_p, pts, wts, groups,
                   samples, Cbn, tmp3, gust6, wake_ned, wind_ned, wind_rates):
     """Effective wind over the receiver: wind_ned (m/s, NED) and wind_rates (rad/s, body).

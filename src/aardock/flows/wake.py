@@ -14,10 +14,10 @@ import math
 from typing import Literal
 
 import numpy as np
-from numba import njit
 from pydantic import BaseModel, ConfigDict, Field
 
 from .. import records
+from ..compiled import kernel
 
 WAKE_PARAM_FIELDS = (
     records.Field("gamma_m2ps", (), "m2/s", "wing circulation Gamma"),
@@ -105,7 +105,7 @@ def wake_params(spec: WakeSpec, V: float, rho: float, g: float) -> np.ndarray:
     return rec
 
 
-@njit(cache=True)
+@kernel
 def segment_velocity(px, py, pz, ax, ay, az, bx, by, bz, gamma, rc, out3):
     """Add the induced velocity of a straight vortex segment A->B at P to ``out3`` (m/s).
 
@@ -131,7 +131,7 @@ def segment_velocity(px, py, pz, ax, ay, az, bx, by, bz, gamma, rc, out3):
     out3[2] += k * cz
 
 
-@njit(cache=True)
+@kernel
 def semi_infinite_velocity(px, py, pz, ax, ay, az, ex, ey, ez, gamma, rc, out3):
     """Add the velocity of a semi-infinite vortex from A along unit vector e to ``out3`` (m/s).
 
@@ -150,7 +150,7 @@ def semi_infinite_velocity(px, py, pz, ax, ay, az, ex, ey, ez, gamma, rc, out3):
     out3[2] += k * cz
 
 
-@njit(cache=True)
+@kernel
 def core_radius(aft_m, params):
     """Core radius (m) at a point ``aft_m`` metres behind a bound vortex (params: WAKE_PARAMS).
 
@@ -165,7 +165,7 @@ def core_radius(aft_m, params):
     return rc if rc > rc0 else rc0
 
 
-@njit(cache=True)
+@kernel
 def _horseshoe(x, y, z, x0, z0, half, gamma, rc_bound, rc_leg, out3):
     """Add the velocity of one horseshoe at (x, y, z) to ``out3`` (m/s): the bound vortex from
     (x0, -half, z0) to (x0, +half, z0) along +y, the right leg from (x0, +half, z0) to -x inf,
@@ -211,7 +211,7 @@ def _horseshoe(x, y, z, x0, z0, half, gamma, rc_bound, rc_leg, out3):
         out3[2] += k * -ray
 
 
-@njit(cache=True)
+@kernel
 def wake_velocity_xyz(x, y, z, params, out3):
     """Wake-induced velocity (m/s, NED) at (x, y, z) m relative to the tanker CG; writes out3."""
     out3[0] = 0.0
@@ -226,7 +226,7 @@ def wake_velocity_xyz(x, y, z, params, out3):
                    core_radius(xt - x, params), out3)
 
 
-@njit(cache=True)
+@kernel
 def wake_velocity(p_rel, params, out3):
     """Wake-induced velocity (m/s, NED) at ``p_rel`` (3,) m relative to the tanker CG.
 

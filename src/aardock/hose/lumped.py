@@ -19,10 +19,10 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from .. import records
+from ..compiled import kernel
 from ..io.datafiles import read_data
 from ..receiver.atmosphere import G0
 
@@ -153,7 +153,7 @@ def hose_workspace(n_links: int) -> np.ndarray:
 
 
 # ---- compiled kernels ----------------------------------------------------------------------
-@njit(cache=True)
+@kernel
 def thomas_solve(sub, diag, sup, rhs, cwork, x_out):
     """Solve the tridiagonal system sub[i] x[i-1] + diag[i] x[i] + sup[i] x[i+1] = rhs[i].
 
@@ -172,7 +172,7 @@ def thomas_solve(sub, diag, sup, rhs, cwork, x_out):
         x_out[i] -= cwork[i] * x_out[i + 1]
 
 
-@njit(cache=True)
+@kernel
 def link_air_force(tx, ty, tz, vx, vy, vz, rho, radius, link, cd, cf):
     """Air force on one link of unit tangent t and air-relative velocity v [N].
 
@@ -189,7 +189,7 @@ def link_air_force(tx, ty, tz, vx, vy, vz, rho, radius, link, cd, cf):
     return kn * nx + kt * tx, kn * ny + kt * ty, kn * nz + kt * tz
 
 
-@njit(cache=True)
+@kernel
 def hose_accel(pos, vel, pod_pos, pod_vel, pod_acc, wind_nodes, rho, ext_force, params, work,
                acc_out, tension_out):
     """Node accelerations (N+1, 3) [m/s^2] and link tensions (N,) [N] of the lumped hose.
@@ -206,7 +206,7 @@ def hose_accel(pos, vel, pod_pos, pod_vel, pod_acc, wind_nodes, rho, ext_force, 
                    0.0, 0.0, False, pod_pos, pod_vel)
 
 
-@njit(cache=True)
+@kernel
 def hose_accel_ext(pos, vel, pod_pos, pod_vel, pod_acc, wind_nodes, rho, ext_force, params, work,
                    acc_out, tension_out, link, ldot, reel_on, length, speed, tension_set, damping,
                    drum_mass, length_full, length_min, coupled, tip_pos, tip_vel):
@@ -352,7 +352,7 @@ def hose_accel_ext(pos, vel, pod_pos, pod_vel, pod_acc, wind_nodes, rho, ext_for
     return lddot
 
 
-@njit(cache=True)
+@kernel
 def hose_project(pos, vel, link):
     """Project positions and velocities onto the link constraints, marching from the pod.
 
@@ -362,7 +362,7 @@ def hose_project(pos, vel, link):
     hose_project_ext(pos, vel, link, 0.0)
 
 
-@njit(cache=True)
+@kernel
 def hose_project_ext(pos, vel, link, ldot):
     """``hose_project`` for links of length l changing at ldot [m/s] (reel): the relative
     velocity along each link is set to ldot, v_j <- v_j - ((v_j - v_{j-1}).u_j - ldot) u_j."""
@@ -385,7 +385,7 @@ def hose_project_ext(pos, vel, link, ldot):
         vel[j, 2] -= w * uz
 
 
-@njit(cache=True)
+@kernel
 def _pod_at(pod_pos, pod_vel, pod_acc, t, pos, vel):
     """Pod state at time t into a step: x = x0 + v t + a t^2 / 2, v = v0 + a t (rows 0)."""
     for k in range(3):
@@ -393,7 +393,7 @@ def _pod_at(pod_pos, pod_vel, pod_acc, t, pos, vel):
         vel[0, k] = pod_vel[k] + t * pod_acc[k]
 
 
-@njit(cache=True)
+@kernel
 def _tip_at(p0, v0, p1, v1, dt, tau, tip):
     """The probe tip at time tau into a step of dt, into tip[0] (position) and tip[1]
     (velocity): the cubic Hermite curve through its states (p0, v0) at the start and (p1, v1)
@@ -410,14 +410,14 @@ def _tip_at(p0, v0, p1, v1, dt, tau, tip):
         tip[1, k] = (d00 * p0[k] + d01 * p1[k]) / dt + d10 * v0[k] + d11 * v1[k]
 
 
-@njit(cache=True)
+@kernel
 def hose_tensions(work, n):
     """The link tensions (N,) [N] of the last stage of ``hose_step`` (a view of the scratch)."""
     tri_b = work[W_TRI_B].reshape(3 * (n + 1))
     return tri_b[2 * n + 2:3 * n + 2]
 
 
-@njit(cache=True)
+@kernel
 def hose_step(pos, vel, pod_pos, pod_vel, pod_acc, wind_nodes, rho, ext_force, params, work,
               dt, n_sub):
     """Advance the hose in place by dt [s] with n_sub classical RK4 substeps + projection.
@@ -431,7 +431,7 @@ def hose_step(pos, vel, pod_pos, pod_vel, pod_acc, wind_nodes, rho, ext_force, p
                   pod_pos, pod_vel, work[W_REEL])
 
 
-@njit(cache=True)
+@kernel
 def hose_step_ext(pos, vel, pod_pos, pod_vel, pod_acc, wind_nodes, rho, ext_force, params, work,
                   dt, n_sub, reel_on, reel_state, tension_set, damping, drum_mass, length_full,
                   length_min, coupled, tip_p0, tip_v0, tip_p1, tip_v1, tip):

@@ -23,8 +23,7 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
+from ..compiled import kernel
 from .aircraft import (
     max_thrust,
 )
@@ -47,13 +46,13 @@ from .flightpath import (
 )
 
 
-@njit(cache=True)
+@kernel
 def zero_lift_alpha(ac):
     """alpha_0 = -cL0 / cLa (rad), the angle of attack of zero lift."""
     return -ac.cL0 / ac.cLa
 
 
-@njit(cache=True)
+@kernel
 def virtual_input(fs, ac, out):
     """t = (alpha_k - alpha_0) [sin mu, cos mu] (eq 6 with the zero-lift reference)."""
     a = fs.alpha_k - zero_lift_alpha(ac)
@@ -61,7 +60,7 @@ def virtual_input(fs, ac, out):
     out[1] = a * math.cos(fs.mu)
 
 
-@njit(cache=True)
+@kernel
 def loop_matrices(fs, rho, ac, c, B1, B2, B3, B4):
     """Input matrices of the cascade at the flight state fs; returns BVk.
 
@@ -90,7 +89,7 @@ def loop_matrices(fs, rho, ac, c, B1, B2, B3, B4):
     return max_thrust(rho, ac) * math.cos(ak + ac.sigma_rad) * cb / m
 
 
-@njit(cache=True)
+@kernel
 def lumped_disturbances(x, u, wind_ned, wind_rates, rho, g, ac, work, fs, out):
     """Explicit lumped terms [fVk, F1(2), F2(2), F3(3), F4(3)] in the PD_* layout (App. B).
 

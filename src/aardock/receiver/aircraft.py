@@ -32,9 +32,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numba import njit
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
+from ..compiled import kernel
 from ..io.datafiles import data_names, is_path, read_data
 from ..records import Field as RecordField
 from ..records import dtype_of
@@ -266,13 +266,13 @@ def scenario_truth_params(scn, data: AircraftData) -> np.record:
     return truth_aircraft_params(data, scn.dispersion, v_ref_mps=v_ref)
 
 
-@njit(cache=True)
+@kernel
 def max_thrust(rho, ac):
     """Tmax = T_SL (rho/rho_SL)^n (assumed density lapse, see the data file), N."""
     return ac.thrust_sl_n * (rho / RHO0) ** ac.lapse_exponent
 
 
-@njit(cache=True)
+@kernel
 def aero_coefficients(alpha, beta, V, pr, qr, rr, da, de, dr, ac):
     """App. A coefficients (cL, cD, cC, cl, cm, cn) at air data (rad, m/s) and relative rates."""
     Vs = max(V, 1e-3)
@@ -294,7 +294,7 @@ def aero_coefficients(alpha, beta, V, pr, qr, rr, da, de, dr, ac):
     return cL, cD, cC, cl, cm, cn
 
 
-@njit(cache=True)
+@kernel
 def wind_to_body(alpha, beta, xw, yw, zw):
     """Rotate a wind-axis vector into body axes: v_b = C_wb^T v_w (Stevens & Lewis eq 2.3-2)."""
     ca, sa, cb, sb = math.cos(alpha), math.sin(alpha), math.cos(beta), math.sin(beta)
@@ -302,7 +302,7 @@ def wind_to_body(alpha, beta, xw, yw, zw):
             sa * cb * xw - sa * sb * yw + ca * zw)
 
 
-@njit(cache=True)
+@kernel
 def air_data(ua, va, wa):
     """Airspeed V, angle of attack alpha = atan2(w, u), sideslip beta = asin(v/V) from body air velocity."""
     V = math.sqrt(ua * ua + va * va + wa * wa)
@@ -311,7 +311,7 @@ def air_data(ua, va, wa):
     return V, alpha, beta
 
 
-@njit(cache=True)
+@kernel
 def forces_moments(ua, va, wa, p, q, r, pw, qw, rw, u, rho, ac):
     """Body-axis aerodynamic + thrust force (Fx, Fy, Fz) (N) and moment (l, m, n) (N m).
 

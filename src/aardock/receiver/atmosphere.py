@@ -10,8 +10,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from ..compiled import kernel
 from ..io.datafiles import read_data
 
 _ISA = read_data("atmosphere", "isa")
@@ -31,7 +31,7 @@ T_TROP = T0 - LAPSE * H_TROP
 P_TROP = P0 * (T_TROP / T0) ** _EXPO
 
 
-@njit(cache=True)
+@kernel
 def isa(h_m):
     """ISA temperature (K), pressure (Pa), density (kg/m^3), speed of sound (m/s) at altitude h.
 
@@ -48,13 +48,13 @@ def isa(h_m):
     return t, p, rho, math.sqrt(GAMMA_AIR * R_AIR * t)
 
 
-@njit(cache=True)
+@kernel
 def rho_exponential(z_m):
     """Paper's density rho = rho0 exp(-k |z|) (Su et al. 2018, App. A), z the NED down coordinate."""
     return EXP_RHO0 * math.exp(-EXP_K * abs(z_m))
 
 
-@njit(cache=True)
+@kernel
 def density(z_m, model):
     """Density at NED height z: model 0 = ISA, 1 = the paper's exponential law."""
     if model == 1:

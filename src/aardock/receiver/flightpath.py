@@ -30,8 +30,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from ..compiled import kernel
 from ..records import Field, dtype_of
 from .aircraft import forces_moments
 from .frames import dcm_body_to_ned, euler_from_quat
@@ -62,7 +62,7 @@ def new_flight_state() -> np.record:
     return np.zeros(1, FLIGHT_STATE).view(np.recarray)[0]
 
 
-@njit(cache=True)
+@kernel
 def flight_state_vector(fs, out):
     """Copy the flight-state record into a float vector in FLIGHT_STATE_FIELDS order (logs)."""
     out[0], out[1], out[2], out[3], out[4] = fs.Vk, fs.gamma, fs.chi, fs.alpha_k, fs.beta_k
@@ -74,7 +74,7 @@ PD_VK, PD_Y, PD_Z, PD_CHI, PD_GAMMA, PD_ALPHA, PD_BETA, PD_MU, PD_P, PD_Q, PD_R 
 PD_SIZE = 11
 
 
-@njit(cache=True)
+@kernel
 def kinematic_dcm(alpha, beta, out):
     """C(alpha, beta): body -> wind (or kinematic) axes, Stevens & Lewis eq 2.3-2."""
     ca, sa, cb, sb = math.cos(alpha), math.sin(alpha), math.cos(beta), math.sin(beta)
@@ -83,7 +83,7 @@ def kinematic_dcm(alpha, beta, out):
     out[2, 0], out[2, 1], out[2, 2] = -sa, 0.0, ca
 
 
-@njit(cache=True)
+@kernel
 def flight_state_from(x, wind_ned, C, out):
     """Fill the flight-state record (FLIGHT_STATE) from the plant state, wind and body->NED DCM C."""
     u, v, w = x[3], x[4], x[5]
@@ -127,7 +127,7 @@ def flight_state_from(x, wind_ned, C, out):
     out.phi, out.theta, out.psi = phi, theta, psi
 
 
-@njit(cache=True)
+@kernel
 def flight_state(x, wind_ned, work, out):
     """Flight-state record from the plant state and wind (work: >= 9 floats scratch)."""
     C = work[:9].reshape((3, 3))
@@ -135,7 +135,7 @@ def flight_state(x, wind_ned, work, out):
     flight_state_from(x, wind_ned, C, out)
 
 
-@njit(cache=True)
+@kernel
 def inertia_coefficients(ac, c):
     """Stevens & Lewis eq 1.7-12 coefficients c1..c9 (c[0..8]) of Euler's equations with Ixz."""
     ix, iy, iz, ixz = ac.ix_kgm2, ac.iy_kgm2, ac.iz_kgm2, ac.ixz_kgm2
@@ -151,7 +151,7 @@ def inertia_coefficients(ac, c):
     c[8] = ix / gam
 
 
-@njit(cache=True)
+@kernel
 def rate_dynamics(p, q, r, M, c, out):
     """Eq 5: [dp, dq, dr] from body rates and body moments M via c1..c9."""
     out[0] = (c[0] * r + c[1] * p) * q + c[2] * M[0] + c[3] * M[2]
@@ -159,7 +159,7 @@ def rate_dynamics(p, q, r, M, c, out):
     out[2] = (c[7] * p - c[1] * r) * q + c[3] * M[0] + c[8] * M[2]
 
 
-@njit(cache=True)
+@kernel
 def attitude_kinematics(alpha, beta, mu, gamma, p, q, r, dchi, dgamma, out):
     """Eq 4: [dalpha_k, dbeta_k, dmu] from body rates and the path rates (see module docstring)."""
     ca, sa, cb, sb = math.cos(alpha), math.sin(alpha), math.cos(beta), math.sin(beta)
@@ -169,7 +169,7 @@ def attitude_kinematics(alpha, beta, mu, gamma, p, q, r, dchi, dgamma, out):
     out[2] = (p * ca + r * sa + dgamma * sb * cm + dchi * (sg * cb + sb * sm * cg)) / cb
 
 
-@njit(cache=True)
+@kernel
 def body_forces(x, u, wind_ned, wind_rates, rho, ac, work, F, M):
     """Aerodynamic + thrust force and moment in body axes at the plant state (work >= 18)."""
     C = work[:9].reshape((3, 3))
@@ -181,7 +181,7 @@ def body_forces(x, u, wind_ned, wind_rates, rho, ac, work, F, M):
         rho, ac)
 
 
-@njit(cache=True)
+@kernel
 def path_frame_forces(fs, F, Ck, out):
     """Body force F rotated into the kinematic frame K: out = C(alpha_k, beta_k) F."""
     kinematic_dcm(fs.alpha_k, fs.beta_k, Ck)
@@ -189,7 +189,7 @@ def path_frame_forces(fs, F, Ck, out):
         out[i] = Ck[i, 0] * F[0] + Ck[i, 1] * F[1] + Ck[i, 2] * F[2]
 
 
-@njit(cache=True)
+@kernel
 def wind_axis_rhs(x, u, wind_ned, wind_rates, rho, g, ac, work, fs, out):
     """Derivatives of [Vk, y, z, chi, gamma, alpha_k, beta_k, mu, p, q, r] from eqs 1-5.
 

@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
+from ..compiled import kernel
 
 
-@njit(cache=True)
+@kernel
 def dcm_body_to_ned(q, out):
     """Direction-cosine matrix C (3x3) with v_ned = C v_body, from a unit quaternion."""
     q0, q1, q2, q3 = q[0], q[1], q[2], q[3]
@@ -27,7 +27,7 @@ def dcm_body_to_ned(q, out):
     out[2, 2] = q0 * q0 - q1 * q1 - q2 * q2 + q3 * q3
 
 
-@njit(cache=True)
+@kernel
 def quat_from_euler(phi, theta, psi, out):
     """Unit quaternion of the 3-2-1 Euler angles (roll phi, pitch theta, yaw psi), rad."""
     cr, sr = math.cos(0.5 * phi), math.sin(0.5 * phi)
@@ -39,7 +39,7 @@ def quat_from_euler(phi, theta, psi, out):
     out[3] = cr * cp * sy - sr * sp * cy
 
 
-@njit(cache=True)
+@kernel
 def euler_from_quat(q):
     """3-2-1 Euler angles (phi, theta, psi) in rad from a unit quaternion."""
     q0, q1, q2, q3 = q[0], q[1], q[2], q[3]
@@ -51,7 +51,7 @@ def euler_from_quat(q):
     return phi, theta, psi
 
 
-@njit(cache=True)
+@kernel
 def probe_position(pos_cg, C, probe_body, out):
     """Probe tip in NED: p_p = p_b + R_I/B p_bp (paper eqs 1 and 9)."""
     for i in range(3):

@@ -18,22 +18,22 @@ proportional to d(alpha)/dt, which itself depends on the lift, solved in closed 
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from ..compiled import kernel
 from .aircraft import air_data, forces_moments
 
 NX = 13
 IX_POS, IX_VEL, IX_QUAT, IX_RATE = 0, 3, 6, 10
 
 
-@njit(cache=True)
+@kernel
 def body_air_velocity(x, wind_ned, C, out):
     """Air-relative velocity in body axes v_b - C^T W."""
     for i in range(3):
         out[i] = x[IX_VEL + i] - (C[0, i] * wind_ned[0] + C[1, i] * wind_ned[1] + C[2, i] * wind_ned[2])
 
 
-@njit(cache=True)
+@kernel
 def alpha_dot_terms(ua, va, wa, dua0, dwa0, rho, ac):
     """Roskam's alpha-dot lift and moment: (dFx, dFz, dM, alpha_dot) in body axes, N and N m.
 
@@ -62,7 +62,7 @@ def alpha_dot_terms(ua, va, wa, dua0, dwa0, rho, ac):
     return dL * wa / vxz, -dL * ua / vxz, qs * ac.chord_m * ac.cmad * ad * half_c, ad
 
 
-@njit(cache=True)
+@kernel
 def plant_rhs(x, u, wind_ned, wind_rates, rho, g, ac, work, xdot):
     """Full plant derivative xdot = f(x, u, W, wind rates) (see module docstring).
 
@@ -122,7 +122,7 @@ def plant_rhs(x, u, wind_ned, wind_rates, rho, g, ac, work, xdot):
     xdot[12] = (ixz * bx + ix * bz) / det
 
 
-@njit(cache=True)
+@kernel
 def plant_rk4_step(x, u, wind_ned, wind_rates, rho, g, ac, dt, work):
     """Advance x in place by one classical RK4 step of size dt (inputs held), renormalising q.
 

@@ -13,8 +13,7 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
+from ..compiled import kernel
 from ..receiver.flightpath import flight_state_from
 from ..receiver.frames import dcm_body_to_ned
 from ..records import Field, dtype_of
@@ -37,7 +36,7 @@ MEASUREMENT_FIELDS = (
 MEASUREMENT = dtype_of(MEASUREMENT_FIELDS)
 
 
-@njit(cache=True)
+@kernel
 def measured_flight_state(meas, xm, C, fs):
     """From a measurement record: the 13-element plant-state vector xm [n, e, d, u, v, w,
     q0..q3, p, q, r], the body -> NED DCM C, the estimated wind (into meas) and the flight

@@ -33,8 +33,8 @@ never the truth.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
+from ..compiled import kernel
 from ..receiver.frames import dcm_body_to_ned
 from ..records import Field, dtype_of
 
@@ -102,7 +102,7 @@ def new_navigation_state() -> np.ndarray:
     return np.zeros(1, NAV_STATE)
 
 
-@njit(cache=True)
+@kernel
 def _probe(s, p, out):
     C = s.C
     for i in range(3):
@@ -110,7 +110,7 @@ def _probe(s, p, out):
             C[i, 2] * p.probe_body_m[2]
 
 
-@njit(cache=True)
+@kernel
 def navigate(p, s, meas, out):
     """Filter one controller sample: ``out`` (a MEASUREMENT) from ``meas`` (see the docstring).
 
@@ -210,7 +210,7 @@ def navigate(p, s, meas, out):
     s.k = k + 1
 
 
-@njit(cache=True)
+@kernel
 def align_station(p, s, meas, station):
     """Move the pre-contact CG station (y, z) one step towards the drogue as the receiver sees
     it (``Navigation.station_align_tau_s`` says when and why; a no-op at tau = 0). Called at

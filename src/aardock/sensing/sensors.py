@@ -27,8 +27,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from ..compiled import kernel
 from ..records import Field, dtype_of
 
 SENSOR_NAMES = ("ins_position", "ins_velocity", "attitude", "imu_rates", "air_data",
@@ -103,7 +103,7 @@ def ring_size(rec: np.ndarray) -> int:
     return int(rec[0]["delay_steps"].max()) + 1
 
 
-@njit(cache=True)
+@kernel
 def _lagged(p, prev, c, value, first):
     """One step of channel c's first-order lag from the previous ring row (none: the value)."""
     a = p.lag_coef[c]
@@ -112,7 +112,7 @@ def _lagged(p, prev, c, value, first):
     return a * prev + (1.0 - a) * value
 
 
-@njit(cache=True)
+@kernel
 def store_truth(p, ring, k, x, airspeed, alpha, beta, drogue_rel):
     """Write the true signals of step k, through each channel's lag, into the ring buffer row
     k mod len(ring). Step 0 starts every lag at its input (a run starts in steady flight).
@@ -141,7 +141,7 @@ def store_truth(p, ring, k, x, airspeed, alpha, beta, drogue_rel):
     row[15] = _lagged(p, prev[15], 14, beta, first)
 
 
-@njit(cache=True)
+@kernel
 def _rotate_small(q, rx, ry, rz, out):
     """out = q * dq(r): the quaternion q rotated by the small body-axis rotation vector r [rad]."""
     ang = math.sqrt(rx * rx + ry * ry + rz * rz)
@@ -156,7 +156,7 @@ def _rotate_small(q, rx, ry, rz, out):
     out[3] = q[0] * z + q[1] * y - q[2] * x + q[3] * w
 
 
-@njit(cache=True)
+@kernel
 def sense(p, ring, k, t, noise, meas):
     """Update the measurement record at step k from the ring buffer (after ``store_truth``).
 

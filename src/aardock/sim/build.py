@@ -463,8 +463,10 @@ def _loop_for(spec):
     if not _UNCACHED:
         from numba import njit
 
-        _UNCACHED["loop"] = njit(cache=False, nogil=True)(run_loop.py_func)
-        _UNCACHED["init"] = njit(cache=False)(init_controller.py_func)
+        from ..compiled import OPTIONS
+
+        _UNCACHED["loop"] = njit(**{**OPTIONS, "cache": False}, nogil=True)(run_loop.py_func)
+        _UNCACHED["init"] = njit(**{**OPTIONS, "cache": False})(init_controller.py_func)
     return _UNCACHED["loop"], _UNCACHED["init"]
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
+from ..compiled import kernel
 
 DIVERGENCE_REASONS = {
     0: "",
@@ -24,7 +24,7 @@ DIVERGENCE_STATE = {1: "x", 2: "alpha", 3: "phi", 4: "Vk", 5: "hose", 6: "R", 7:
 HOSE_TENSION_LIMIT_N = 40e3
 
 
-@njit(cache=True)
+@kernel
 def divergence_code(x, fs, hose_pos, e_y, e_z, V_t, u_cmd):
     """0 while the run is inside the model's validity, else the code of the first violation."""
     for i in range(x.shape[0]):

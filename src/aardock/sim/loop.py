@@ -24,6 +24,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ..compiled import OPTIONS, kernel
 from ..control.actuators import servo_step
 from ..control.registry import controller_init, controller_step
 from ..docking.contact import coupling_geometry, hose_shape, probe_velocity
@@ -42,13 +43,13 @@ from .log import HOSE_SHAPE_NODES
 from .online_metrics import accumulate
 
 
-@njit(cache=True)
+@kernel
 def init_controller(cp, cs, meas, u0, rho, g, ac_model):
     """Start the controller (records as length-1 arrays) from the first measurement."""
     controller_init(cp[0], cs[0], meas[0], u0, rho, g, ac_model)
 
 
-@njit(cache=True, nogil=True)  # a multi-threaded Dask worker runs its runs at once
+@njit(nogil=True, **OPTIONS)  # a multi-threaded Dask worker runs its runs at once
 def run_loop(w, n_steps, control_on, ac_model, cp, cstate, cout, sp, ring, noise, meas, x, u_act,
              hpos, hvel, log, status, sat_time, om, dstate, attempts):
     """Advance the docking system n_steps steps of w.dt_s, logging n_steps + 1 rows.

@@ -15,8 +15,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
+from ..compiled import kernel
 from ..records import Field, dtype_of
 
 ONLINE_METRICS = dtype_of((
@@ -47,7 +47,7 @@ def new_online_metrics() -> np.ndarray:
     return np.zeros(1, ONLINE_METRICS)
 
 
-@njit(cache=True)
+@kernel
 def accumulate(m, t, t0, dt, R0, e_y, e_z, e_vk, u):
     """Add one sample to the accumulator m (a record) when t is inside the window."""
     if t < t0 - 1e-6 * dt:
