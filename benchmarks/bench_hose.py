@@ -20,8 +20,8 @@ if "--cold" in sys.argv:  # fresh numba cache: the first call measures true comp
     os.environ["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="aardock-bench-")
 
 import numpy as np  # noqa: E402
-from numba import njit  # noqa: E402
 
+from aardock.compiled import kernel  # noqa: E402
 from aardock.hose.lumped import (  # noqa: E402
     hose_params,
     hose_project,
@@ -34,7 +34,7 @@ from aardock.hose.lumped import (  # noqa: E402
 RHO, V = 0.5895, 200.0
 
 
-@njit(cache=True)
+@kernel
 def tow(pos, vel, pod_v, wind, params, work, dt, n_steps):
     """Advance n_steps of dt with the pod flying at pod_v from its current position."""
     zero = np.zeros(3)

@@ -17,7 +17,8 @@ if "--cold" in sys.argv:
     os.environ["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="aardock-bench-")
 
 import numpy as np  # noqa: E402
-from numba import njit  # noqa: E402
+
+from aardock.compiled import kernel  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(__file__))
 from _jsbsim_ref import jsbsim_f16_seconds  # noqa: E402
@@ -27,7 +28,7 @@ from aardock.receiver.plant import plant_rk4_step, plant_workspace  # noqa: E402
 from aardock.receiver.trim import trim_level  # noqa: E402
 
 
-@njit(cache=True)
+@kernel
 def fly(x, u, rho, g, ac, dt, n, work):
     zero = np.zeros(3)
     for _ in range(n):

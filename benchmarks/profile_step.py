@@ -17,8 +17,8 @@ import time
 from pathlib import Path
 
 import numpy as np
-from numba import njit
 
+from aardock.compiled import kernel
 from aardock.control.actuators import servo_step
 from aardock.control.registry import controller_init, controller_step
 from aardock.flows.total import node_winds, receiver_wind
@@ -31,7 +31,7 @@ from aardock.sensing.sensors import N_TRUTH, ring_size, sense, store_truth
 N = 5000
 
 
-@njit(cache=True)
+@kernel
 def _plant(n, x0, u, wind, wr, rho, g, ac, dt):
     x = x0.copy()
     work = np.zeros(89)
@@ -41,7 +41,7 @@ def _plant(n, x0, u, wind, wr, rho, g, ac, dt):
     return x[0]
 
 
-@njit(cache=True)
+@kernel
 def _receiver_flows(n, w, x):
     C, Cbn = np.zeros((3, 3)), np.zeros((3, 3))
     tmp3, gust6, wake, wind, wr = np.zeros(3), np.zeros(6), np.zeros(3), np.zeros(3), np.zeros(3)
@@ -57,7 +57,7 @@ def _receiver_flows(n, w, x):
     return s
 
 
-@njit(cache=True)
+@kernel
 def _node_flows(n, w, x, hpos):
     C = np.zeros((3, 3))
     dcm_body_to_ned(x[6:10], C)
@@ -72,7 +72,7 @@ def _node_flows(n, w, x, hpos):
     return s
 
 
-@njit(cache=True)
+@kernel
 def _hose(n, w, hpos0, hvel0, wnodes):
     hpos, hvel = hpos0.copy(), hvel0.copy()
     pod = w.tanker0_ned + w.pod_offset_ned
@@ -86,7 +86,7 @@ def _hose(n, w, hpos0, hvel0, wnodes):
     return hpos[-1, 0]
 
 
-@njit(cache=True)
+@kernel
 def _sensing_actuators(n, w, sp, ring, noise, meas, x):
     rel = np.zeros(3)
     u_cmd, u_act, sat = np.zeros(4), np.zeros(4), np.zeros(4)
@@ -175,7 +175,7 @@ def main():
         print("wrote", write_section("profile_step", "\n".join(doc)))
 
 
-@njit(cache=True)
+@kernel
 def _bhosm_steps(n, cp, cs, meas, u0, rho, g, ac, out, station_yz):
     u_cmd = np.zeros(4)
     controller_init(cp[0], cs[0], meas[0], u0, rho, g, ac)
