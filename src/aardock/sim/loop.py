@@ -121,6 +121,14 @@ def run_loop(w, n_steps, control_on, ac_model, cp, cstate, cout, sp, ring, noise
     status[1] = 0
     log_ctrl = cout.shape[0] > 1
     log_all = log.shape[0] > 1
+    # the log's columns, each viewed once: a field taken from the row record at every step
+    # would make (and release, with its reference count) a new array view per field per step
+    lg_t, lg_x, lg_fs, lg_u_cmd, lg_u_act = log.t, log.x, log.fs, log.u_cmd, log.u_act
+    lg_drogue, lg_probe, lg_wind, lg_wind_rates = log.drogue, log.probe, log.wind, log.wind_rates
+    lg_wake, lg_wind_drogue, lg_wind_estimate = log.wake, log.wind_drogue, log.wind_estimate
+    lg_e_yz, lg_gust, lg_tanker_n, lg_hose_nodes = log.e_yz, log.gust, log.tanker_n, log.hose_nodes
+    lg_coupling, lg_drogue_axis, lg_vk_ref = log.coupling, log.drogue_axis, log.vk_ref
+    lg_hose, lg_dock_phase = log.hose, log.dock_phase
     for k in range(n_steps + 1):
         fs = fs_rec[0]
         t = k * dt
@@ -188,45 +196,44 @@ def run_loop(w, n_steps, control_on, ac_model, cp, cstate, cout, sp, ring, noise
             servo_step(u_cmd, u_act, w.act_lo, w.act_hi, w.act_tau, w.act_tau_down, w.act_rate, dt, sat_time)
         accumulate(om[0], t, w.metrics_start_s, dt, w.r0_m, e_y, e_z, fs.Vk - V_t, u_act)
         if log_all:
-            row = log[k]
-            row.t = t
+            lg_t[k] = t
             for i in range(13):
-                row.x[i] = x[i]
-            flight_state_vector(fs, row.fs)
+                lg_x[k, i] = x[i]
+            flight_state_vector(fs, lg_fs[k])
             for i in range(4):
-                row.u_cmd[i] = u_cmd[i]
-                row.u_act[i] = u_act[i]
+                lg_u_cmd[k, i] = u_cmd[i]
+                lg_u_act[k, i] = u_act[i]
             for i in range(3):
-                row.drogue[i] = hpos[nn - 1, i]
-                row.probe[i] = probe[i]
-                row.wind[i] = wind[i]
-                row.wind_rates[i] = wrates[i]
-                row.wake[i] = wake_ned[i]
-                row.wind_drogue[i] = wnodes[nn - 1, i]
-                row.wind_estimate[i] = meas_c[0].wind_estimate_ned[i]
-            row.e_yz[0], row.e_yz[1] = e_y, e_z
+                lg_drogue[k, i] = hpos[nn - 1, i]
+                lg_probe[k, i] = probe[i]
+                lg_wind[k, i] = wind[i]
+                lg_wind_rates[k, i] = wrates[i]
+                lg_wake[k, i] = wake_ned[i]
+                lg_wind_drogue[k, i] = wnodes[nn - 1, i]
+                lg_wind_estimate[k, i] = meas_c[0].wind_estimate_ned[i]
+            lg_e_yz[k, 0], lg_e_yz[k, 1] = e_y, e_z
             for i in range(6):
-                row.gust[i] = gust6[i]
-            row.tanker_n = tank[0]
+                lg_gust[k, i] = gust6[i]
+            lg_tanker_n[k] = tank[0]
             for j in range(HOSE_SHAPE_NODES):  # the hose's shape, nodes evenly spaced pod -> drogue
                 node = (j * (nn - 1)) // (HOSE_SHAPE_NODES - 1)
                 for i in range(3):
-                    row.hose_nodes[3 * j + i] = hpos[node, i]
-            row.coupling[0] = s_cp
-            row.coupling[1] = np.sqrt(d.radial[0] ** 2 + d.radial[1] ** 2 + d.radial[2] ** 2)
+                    lg_hose_nodes[k, 3 * j + i] = hpos[node, i]
+            lg_coupling[k, 0] = s_cp
+            lg_coupling[k, 1] = np.sqrt(d.radial[0] ** 2 + d.radial[1] ** 2 + d.radial[2] ** 2)
             for i in range(3):
-                row.drogue_axis[i] = d.axis[i]
-            row.vk_ref = vk_ref
-            row.hose[0] = tension[0] if k > 0 else 0.0  # no hose step yet at k = 0
+                lg_drogue_axis[k, i] = d.axis[i]
+            lg_vk_ref[k] = vk_ref
+            lg_hose[k, 0] = tension[0] if k > 0 else 0.0  # no hose step yet at k = 0
             if dock_on:
-                row.dock_phase = d.phase
-                row.hose[1] = d.max_link_tension_N
-                row.hose[2] = d.reel_length_m
-                row.hose[3] = d.reel_speed_mps
-                row.hose[4] = d.slack_m
-                row.hose[5] = d.deflection_m
+                lg_dock_phase[k] = d.phase
+                lg_hose[k, 1] = d.max_link_tension_N
+                lg_hose[k, 2] = d.reel_length_m
+                lg_hose[k, 3] = d.reel_speed_mps
+                lg_hose[k, 4] = d.slack_m
+                lg_hose[k, 5] = d.deflection_m
             else:
-                row.hose[2] = n_links * w.hose_params[0].link_length_m
+                lg_hose[k, 2] = n_links * w.hose_params[0].link_length_m
         status[0] = k + 1
         code = divergence_code(x, fs, hpos, e_y, e_z, V_t, u_cmd)
         if code != 0:
