@@ -4,8 +4,10 @@ import math
 
 import pandas as pd
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from aardock.campaign import load_dispersions, read_table, run_campaign, wilson_interval
+from aardock.campaign import balanced_batches, load_dispersions, read_table, run_campaign, wilson_interval
 from aardock.io.scenario import load_scenario
 
 
@@ -353,3 +355,24 @@ def test_campaign_summary_md_has_units_seed_version_command_and_world(short, tmp
               "campaign seed: 11", "runs: 0..1 of each controller", "R_max median (m)", "failed (1)",
               "Wilson 95 %", "measures no success rate"):
         assert s in md, s
+
+
+@settings(max_examples=200, deadline=None)
+@given(n=st.integers(0, 400), batch=st.integers(1, 60), slots=st.integers(1, 9))
+def test_balanced_batches_keep_every_run_once_in_order_and_share_them_evenly(n, batch, slots):
+    jobs = list(range(n))
+    tasks = balanced_batches(jobs, batch, slots)
+    assert [j for t in tasks for j in t] == jobs
+    if n == 0:
+        assert tasks == []
+        return
+    sizes = [len(t) for t in tasks]
+    assert max(sizes) <= batch and min(sizes) >= 1 and max(sizes) - min(sizes) <= 1
+    # as many tasks as a multiple of the slots, unless there are fewer runs than that
+    assert len(tasks) % slots == 0 or len(tasks) == n
+    assert len(tasks) >= -(-n // batch)
+
+
+def test_balanced_batches_split_500_runs_of_20_evenly_over_two_workers():
+    tasks = balanced_batches(list(range(500)), 20, 2)
+    assert len(tasks) == 26 and {len(t) for t in tasks} == {19, 20}

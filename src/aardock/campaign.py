@@ -2,7 +2,7 @@
 
 Run k of a campaign draws everything random from ``numpy.random.SeedSequence([seed, k])``
 alone (turbulence seed, dispersed values), so the table does not depend on the number of
-workers or the order of completion. Runs are grouped in batches; each finished batch is written
+workers or the order of completion. Runs are grouped in batches (``balanced_batches``); each finished batch is written
 as one Parquet part under ``<out>/table/``, so an interrupted campaign restarted with the same
 command skips the runs already there. Every run is a row with a ``status``: ``completed``,
 ``diverged`` (the simulation left its envelope: an outcome, a failed docking) or ``failed`` (an
@@ -736,6 +736,30 @@ def _warm_up(base: Scenario, controllers) -> object:
     return settled_hose(base)
 
 
+def balanced_batches(jobs: list, batch: int, slots: int) -> list[list]:
+    """jobs cut, in order, into tasks of at most ``batch`` jobs, as many tasks as a multiple of
+    ``slots`` (the cluster's worker threads) and sizes within one job of each other.
+
+    Cut into equal batches with a short remainder, a campaign ends with one worker flying the
+    last batch while the others wait: 500 runs in batches of 20 are 25 tasks, 13 on one of two
+    workers and 12 on the other, 4 % of the wall time lost (docs/PERFORMANCE.md). With
+    equal-length runs, balanced tasks give every worker the same share. The runs and their rows
+    do not depend on the cut.
+    """
+    n = len(jobs)
+    if n == 0:
+        return []
+    k = -(-n // batch)                            # tasks of at most batch jobs
+    k = min(n, -(-k // max(1, slots)) * max(1, slots))  # a multiple of slots, no empty task
+    q, r = divmod(n, k)
+    out, i = [], 0
+    for t in range(k):
+        size = q + (1 if t < r else 0)
+        out.append(jobs[i:i + size])
+        i += size
+    return out
+
+
 def _fly(base, disp, todo, controllers, workers, scheduler, scheduler_timeout_s, seed, batch, mode, out_dir,
          already, progress) -> None:
     """Fly the runs of todo on the cluster, writing each batch's rows as a table part.
@@ -762,7 +786,7 @@ def _fly(base, disp, todo, controllers, workers, scheduler, scheduler_timeout_s,
         if "error" in box:
             raise box["error"]
         hose_state = box["hose"]
-        batches = [todo[i:i + batch] for i in range(0, len(todo), batch)]
+        batches = balanced_batches(todo, batch, sum(client.nthreads().values()))
         from dask.distributed import as_completed
 
         bj, dj = base.model_dump_json(), disp.model_dump_json()

@@ -789,7 +789,8 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--workers", type=_int_type(1, 512), default=2,
                    help="local Dask workers, 1 to 512 (default: 2), e.g. --workers 8")
     m.add_argument("--batch", type=_int_type(1, 100_000), default=10,
-                   help="runs per Dask task and per table part (default: 10), e.g. --batch 20")
+                   help="at most this many runs per Dask task and table part, the tasks balanced over the "
+                   "workers (default: 10), e.g. --batch 20")
     m.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler, tcp://HOST:PORT "
                    "(instead of a local cluster), e.g. --scheduler tcp://10.0.0.5:8786")
     m.add_argument("--scheduler-timeout-s", type=_float_type(0.0, 600.0), default=5.0,
