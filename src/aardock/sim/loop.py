@@ -129,29 +129,52 @@ def run_loop(w, n_steps, control_on, ac_model, cp, cstate, cout, sp, ring, noise
     lg_e_yz, lg_gust, lg_tanker_n, lg_hose_nodes = log.e_yz, log.gust, log.tanker_n, log.hose_nodes
     lg_coupling, lg_drogue_axis, lg_vk_ref = log.coupling, log.drogue_axis, log.vk_ref
     lg_hose, lg_dock_phase = log.hose, log.dock_phase
+    # every array the steps read, taken once: a slice, a row or a member of the World taken
+    # inside the loop is a new array view, with a reference count taken and dropped, each step
+    x_pos, x_quat = x[0:3], x[6:10]
+    drogue_node, pre_drogue_node = hpos[nn - 1], hpos[nn - 2]
+    probe_body, nose_body = ac.probe_body_m, ac.nose_body_m
+    flow_params = w.flow_params
+    gust_table = w.gust_table
+    wake_params = w.wake_params
+    sample_pts = w.sample_pts
+    sample_wts = w.sample_wts
+    sample_groups = w.sample_groups
+    sample_work = w.sample_work
+    bow_params = w.bow_params
+    act_lo = w.act_lo
+    act_hi = w.act_hi
+    act_tau = w.act_tau
+    act_tau_down = w.act_tau_down
+    act_rate = w.act_rate
+    hose_params = w.hose_params
+    hose_work = w.hose_work
+    tanker0_ned = w.tanker0_ned
+    pod_offset_ned = w.pod_offset_ned
+    nav_params = w.nav_params
     for k in range(n_steps + 1):
         fs = fs_rec[0]
         t = k * dt
-        tank[0], tank[1], tank[2] = w.tanker0_ned[0] + V_t * t, w.tanker0_ned[1], w.tanker0_ned[2]
+        tank[0], tank[1], tank[2] = tanker0_ned[0] + V_t * t, tanker0_ned[1], tanker0_ned[2]
         for i in range(3):
-            pod[i] = tank[i] + w.pod_offset_ned[i]
-        dcm_body_to_ned(x[6:10], C)
+            pod[i] = tank[i] + pod_offset_ned[i]
+        dcm_body_to_ned(x_quat, C)
         for i in range(3):
-            probe[i] = (x[i] + C[i, 0] * ac.probe_body_m[0] + C[i, 1] * ac.probe_body_m[1]
-                        + C[i, 2] * ac.probe_body_m[2])
+            probe[i] = (x[i] + C[i, 0] * probe_body[0] + C[i, 1] * probe_body[1]
+                        + C[i, 2] * probe_body[2])
         if dock_on:
-            probe_velocity(x, C, ac.probe_body_m, d.tip_vel)
-        receiver_wind(x[0:3], C, tank, w.flow_params, w.gust_x0, w.gust_dx, w.gust_table,
-                      w.wake_params, w.sample_pts, w.sample_wts, w.sample_groups, w.sample_work,
+            probe_velocity(x, C, probe_body, d.tip_vel)
+        receiver_wind(x_pos, C, tank, flow_params, w.gust_x0, w.gust_dx, gust_table,
+                      wake_params, sample_pts, sample_wts, sample_groups, sample_work,
                       Cbn, tmp3, gust6, wake_ned, wind, wrates)
         flight_state_from(x, wind, C, fs)
-        node_winds(hpos, tank, x[0:3], C, ac.nose_body_m, fs.airspeed, w.flow_params, w.gust_x0,
-                   w.gust_dx, w.gust_table, w.wake_params, w.bow_params, tmp6, tmp3, wnodes)
+        node_winds(hpos, tank, x_pos, C, nose_body, fs.airspeed, flow_params, w.gust_x0,
+                   w.gust_dx, gust_table, wake_params, bow_params, tmp6, tmp3, wnodes)
         for i in range(3):
             rel[i] = hpos[nn - 1, i] - probe[i]
         e_y = -rel[1]
         e_z = -rel[2]
-        s_cp = coupling_geometry(probe, hpos[nn - 1], hpos[nn - 2], d.axis, d.radial)
+        s_cp = coupling_geometry(probe, drogue_node, pre_drogue_node, d.axis, d.radial)
         ci = k if log_ctrl else 0
         if control_on:
             # sensing stage: truth -> measurement; the controller sees nothing else
@@ -164,11 +187,11 @@ def run_loop(w, n_steps, control_on, ac_model, cp, cstate, cout, sp, ring, noise
                 store_truth(sp[0], ring, k, x, fs.airspeed, fs.alpha, fs.beta, rel)
             sense(sp[0], ring, k, t, noise, meas[0])
             # the navigation filter shared by every controller (a copy when off)
-            navigate(w.nav_params[0], nav[0], meas[0], meas_c[0])
+            navigate(nav_params[0], nav[0], meas[0], meas_c[0])
             rho_m = density(meas_c[0].position_ned[2], w.rho_model)
             tracking = t >= w.track_start_s - 1e-9
             if not tracking:  # (after a capture tracking is switched off below, not here)
-                align_station(w.nav_params[0], nav[0], meas_c[0], station)
+                align_station(nav_params[0], nav[0], meas_c[0], station)
             if dock_on:
                 d.s = s_cp
                 mr = meas_c[0].drogue_rel_ned
@@ -193,7 +216,7 @@ def run_loop(w, n_steps, control_on, ac_model, cp, cstate, cout, sp, ring, noise
             row_c = cmd_ring[(k + 1) % n_cmd]  # written at step k - d
             for i in range(4):
                 u_cmd[i] = row_c[i]
-            servo_step(u_cmd, u_act, w.act_lo, w.act_hi, w.act_tau, w.act_tau_down, w.act_rate, dt, sat_time)
+            servo_step(u_cmd, u_act, act_lo, act_hi, act_tau, act_tau_down, act_rate, dt, sat_time)
         accumulate(om[0], t, w.metrics_start_s, dt, w.r0_m, e_y, e_z, fs.Vk - V_t, u_act)
         if log_all:
             lg_t[k] = t
@@ -233,7 +256,7 @@ def run_loop(w, n_steps, control_on, ac_model, cp, cstate, cout, sp, ring, noise
                 lg_hose[k, 4] = d.slack_m
                 lg_hose[k, 5] = d.deflection_m
             else:
-                lg_hose[k, 2] = n_links * w.hose_params[0].link_length_m
+                lg_hose[k, 2] = n_links * hose_params[0].link_length_m
         status[0] = k + 1
         code = divergence_code(x, fs, hpos, e_y, e_z, V_t, u_cmd)
         if code != 0:
@@ -249,20 +272,20 @@ def run_loop(w, n_steps, control_on, ac_model, cp, cstate, cout, sp, ring, noise
             x[0] += V_t * dt
         if not dock_on:
             hose_step(hpos, hvel, pod, pod_v, pod_a, wnodes, density(pod[2], w.rho_model), ext,
-                      w.hose_params, w.hose_work, dt, w.hose_substeps)
+                      hose_params, hose_work, dt, w.hose_substeps)
             continue
         # docking: the reel sets the trailed length, a captured drogue is latched on the probe
         # tip (which moves from its state now to its state after the plant step just taken)
         coupled = d.captured == 1
         if coupled:
-            dcm_body_to_ned(x[6:10], C1)
+            dcm_body_to_ned(x_quat, C1)
             for i in range(3):
-                probe1[i] = (x[i] + C1[i, 0] * ac.probe_body_m[0] + C1[i, 1] * ac.probe_body_m[1]
-                             + C1[i, 2] * ac.probe_body_m[2])
-            probe_velocity(x, C1, ac.probe_body_m, tip_v1)
+                probe1[i] = (x[i] + C1[i, 0] * probe_body[0] + C1[i, 1] * probe_body[1]
+                             + C1[i, 2] * probe_body[2])
+            probe_velocity(x, C1, probe_body, tip_v1)
         reel_x[0], reel_x[1] = d.reel_length_m, d.reel_speed_mps
         hose_step_ext(hpos, hvel, pod, pod_v, pod_a, wnodes, density(pod[2], w.rho_model), ext,
-                      w.hose_params, w.hose_work, dt, w.hose_substeps, rp.on == 1, reel_x,
+                      hose_params, hose_work, dt, w.hose_substeps, rp.on == 1, reel_x,
                       rp.tension_set_N, rp.damping_Nspm, rp.drum_mass_kg, rp.length_full_m,
                       rp.length_min_m, coupled, probe, d.tip_vel, probe1, tip_v1, tip_now)
         d.reel_length_m, d.reel_speed_mps = reel_x[0], reel_x[1]
