@@ -2,6 +2,10 @@
 wave, controller and observers) after compilation, beside JSBSim's bare F-16 flying 100 s at
 120 Hz. Ratio < 1 means our whole docking loop is faster than JSBSim's aircraft alone.
 
+The machine's speed drifts by 10-20 % over minutes here, so the three runs (ours with one and
+with two hose substeps, JSBSim's) are timed in interleaved rounds and each keeps its best: a
+ratio compares runs that saw the same machine.
+
     PYTHONPATH=src python benchmarks/bench_docking.py [--cold]
 """
 
@@ -17,6 +21,8 @@ if "--cold" in sys.argv:
 
 sys.path.insert(0, os.path.dirname(__file__))
 from _jsbsim_ref import jsbsim_f16_seconds  # noqa: E402
+
+ROUNDS = 5
 
 
 def best_run(simulate, scn, setup, repeats: int = 5):
@@ -42,17 +48,21 @@ def main():
     t0 = time.perf_counter()
     setup = build(scn)
     build_s = time.perf_counter() - t0
-    best, res = best_run(simulate, scn, setup)
-    print(f"build (trim, hose settling, gust field): {build_s * 1e3:.0f} ms")
-    print(f"docking loop, 100 s (5000 steps, {res.rows} logged, hose_substeps = "
-          f"{scn.timing.hose_substeps}): {best * 1e3:.1f} ms")
     # the same run with two hose substeps (the default, and the realistic world's), side by side
     two = scn.with_updates(timing={"hose_substeps": 2})
     setup2 = build(two)
     simulate(two, "bhosm", setup=setup2)  # its first run sets up nothing the timing should see
-    best2, _ = best_run(simulate, two, setup2)
+    best = best2 = js = float("inf")
+    for _ in range(ROUNDS):
+        b, res = best_run(simulate, scn, setup, repeats=3)
+        b2, _ = best_run(simulate, two, setup2, repeats=3)
+        best, best2 = min(best, b), min(best2, b2)
+        j = None if js is None else jsbsim_f16_seconds(repeats=1)
+        js = None if j is None else min(js, j)
+    print(f"build (trim, hose settling, gust field): {build_s * 1e3:.0f} ms")
+    print(f"docking loop, 100 s (5000 steps, {res.rows} logged, hose_substeps = "
+          f"{scn.timing.hose_substeps}): {best * 1e3:.1f} ms (best of {ROUNDS} rounds of 3)")
     print(f"the same run with hose_substeps = 2: {best2 * 1e3:.1f} ms (ratio {best / best2:.2f})")
-    js = jsbsim_f16_seconds()
     if js is None:
         print("jsbsim not installed (pip install '.[bench]'): no ratio")
         return
