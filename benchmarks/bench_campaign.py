@@ -4,7 +4,7 @@ against 1 (measured on a smaller campaign of the same runs), beside the machine'
 for it: the same runs in one process alone against two processes at once, without Dask (what
 two cores give this loop here; no scheduler can do better).
 
-    PYTHONPATH=src python benchmarks/bench_campaign.py [--runs 1000] [--ratio-runs 250]
+    PYTHONPATH=src python benchmarks/bench_campaign.py [--runs 1000] [--ratio-runs 250] [--rounds 2]
 """
 
 from __future__ import annotations
@@ -56,7 +56,10 @@ def main():
     ap.add_argument("--ratio-runs", type=int, default=250)
     ap.add_argument("--batch", type=int, default=20, help="runs per Dask task")
     ap.add_argument("--skip-ratio", action="store_true", help="only the full campaign")
+    ap.add_argument("--rounds", type=int, default=2, help="interleaved rounds of the ratio's timings (best kept)")
     a = ap.parse_args()
+    if a.rounds < 1:
+        ap.error(f"--rounds must be >= 1, got {a.rounds}")
     with tempfile.TemporaryDirectory() as d:
         if a.skip_ratio:
             tf, _ = timed(a.runs, 2, f"{d}/full", a.batch)
@@ -66,12 +69,17 @@ def main():
         print(f"machine ceiling (no Dask): 40 runs in 1 process {c1:.1f} s, 40 runs in each of 2 processes "
               f"at once {c2:.1f} s; throughput ratio 2/1 = {2 * c1 / c2:.2f}")
         timed(1, 1, f"{d}/warm")  # this process's imports and numba cache, paid before any timing
-        s1, _ = timed(1, 1, f"{d}/s1")  # start-up and one run per controller
-        s2, _ = timed(1, 2, f"{d}/s2")
-        t1, _ = timed(a.ratio_runs, 1, f"{d}/w1")
-        t2, _ = timed(a.ratio_runs, 2, f"{d}/w2")
+        # interleaved rounds, each configuration keeping its best: the machine's speed drifts by
+        # 10-20 % over minutes here, and a ratio should compare runs that saw the same machine
+        s1 = s2 = t1 = t2 = float("inf")
+        for r in range(a.rounds):
+            s1 = min(s1, timed(1, 1, f"{d}/s1-{r}")[0])  # start-up and one run per controller
+            s2 = min(s2, timed(1, 2, f"{d}/s2-{r}")[0])
+            t1 = min(t1, timed(a.ratio_runs, 1, f"{d}/w1-{r}")[0])
+            t2 = min(t2, timed(a.ratio_runs, 2, f"{d}/w2-{r}")[0])
         n = 2 * a.ratio_runs
-        print(f"{n} runs: 1 worker {t1:.1f} s ({n / t1:.2f} runs/s), 2 workers {t2:.1f} s "
+        print(f"{n} runs (best of {a.rounds} interleaved rounds): 1 worker {t1:.1f} s ({n / t1:.2f} runs/s), "
+              f"2 workers {t2:.1f} s "
               f"({n / t2:.2f} runs/s); throughput ratio 2/1 = {t1 / t2:.2f} incl. start-up")
         print(f"start-up with 2 runs: 1 worker {s1:.1f} s, 2 workers {s2:.1f} s; throughput of the "
               f"other {n - 2} runs, 2/1 = {(t1 - s1) / (t2 - s2):.2f}")
