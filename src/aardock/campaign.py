@@ -2,13 +2,14 @@
 
 Run k of a campaign draws everything random from ``numpy.random.SeedSequence([seed, k])``
 alone (turbulence seed, dispersed values), so the table does not depend on the number of
-workers or the order of completion. Runs are grouped in batches (``balanced_batches``); each finished batch is written
-as one Parquet part under ``<out>/table/``, so an interrupted campaign restarted with the same
-command skips the runs already there. Every run is a row with a ``status``: ``completed``,
-``diverged`` (the simulation left its envelope: an outcome, a failed docking) or ``failed`` (an
-exception in the run or its worker: not an outcome). Failed runs are reported apart, left out of
-the success rate, and retried when the same command is run again. The summary counts exactly the
-runs asked for (runs 0..N-1 of each controller) and says so when the table holds more.
+workers or the order of completion. Runs are grouped in batches (``balanced_batches``); each
+finished batch is written as one Parquet part under ``<out>/table/``, so an interrupted campaign
+restarted with the same command skips the runs already there. Every run is a row with a
+``status``: ``completed``, ``diverged`` (the simulation left its envelope: an outcome, a failed
+docking) or ``failed`` (an exception in the run or its worker: not an outcome). Failed runs are
+reported apart, left out of the success rate, and retried when the same command is run again. The
+summary counts exactly the runs asked for (runs 0..N-1 of each controller) and says so when the
+table holds more.
 
 Everything is checked before the first run: the counts and the seed, the controllers, the
 dispersions file (each range against the scenario's own bounds), the output folder (a writable
@@ -741,16 +742,17 @@ def balanced_batches(jobs: list, batch: int, slots: int) -> list[list]:
     ``slots`` (the cluster's worker threads) and sizes within one job of each other.
 
     Cut into equal batches with a short remainder, a campaign ends with one worker flying the
-    last batch while the others wait: 500 runs in batches of 20 are 25 tasks, 13 on one of two
-    workers and 12 on the other, 4 % of the wall time lost (docs/PERFORMANCE.md). With
+    last batch while the others wait: 500 runs in batches of 20 are 25 tasks, 13 for one of two
+    workers and 12 for the other, so the campaign lasts 13 tasks where 12.5 would do. With
     equal-length runs, balanced tasks give every worker the same share. The runs and their rows
-    do not depend on the cut.
+    do not depend on the cut. slots < 1 (a scheduler without workers yet) counts as 1.
     """
     n = len(jobs)
     if n == 0:
         return []
-    k = -(-n // batch)                            # tasks of at most batch jobs
-    k = min(n, -(-k // max(1, slots)) * max(1, slots))  # a multiple of slots, no empty task
+    slots = max(1, slots)
+    k = -(-n // batch)                       # tasks of at most batch jobs
+    k = min(n, -(-k // slots) * slots)       # a multiple of slots, no empty task
     q, r = divmod(n, k)
     out, i = [], 0
     for t in range(k):
