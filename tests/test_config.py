@@ -209,6 +209,20 @@ def test_unfrozen_turbulence_is_rejected_with_one_line():
     assert "only frozen-field turbulence (Taylor's hypothesis" in lines[1] and "Value error" not in lines[1]
 
 
+@pytest.mark.parametrize("raw, line", [
+    ({"timing": {"hose_substeps": 0}}, "  timing.hose_substeps: must be >= 1 and <= 100, got 0"),
+    ({"timing": {"hose_substeps": 101}}, "  timing.hose_substeps: must be >= 1 and <= 100, got 101"),
+    ({"hose": {"n_links": 1}}, "  hose.n_links: must be >= 2 and <= 400, got 1"),
+    ({"flows": {"turbulence_sigma_mps": -1.0}}, "  flows.turbulence_sigma_mps: must be >= 0 and <= 30, got -1.0"),
+    ({"controller": {"gains": {"H1": -3.0}}}, "  controller.gains.H1: must be >= 0 and <= 100, got -3.0"),
+])
+def test_an_out_of_range_value_is_named_with_its_whole_allowed_range(raw, line):
+    """pydantic names only the bound an input crossed; the error gives both, from the field."""
+    with pytest.raises(ValueError) as info:
+        validate_scenario(raw)
+    assert str(info.value).splitlines()[1:] == [line]
+
+
 # ---- per-coefficient aerodynamic dispersion --------------------------------------------------
 
 @pytest.fixture(scope="module")
