@@ -376,3 +376,11 @@ def test_balanced_batches_keep_every_run_once_in_order_and_share_them_evenly(n, 
 def test_balanced_batches_split_500_runs_of_20_evenly_over_two_workers():
     tasks = balanced_batches(list(range(500)), 20, 2)
     assert len(tasks) == 26 and {len(t) for t in tasks} == {19, 20}
+
+
+def test_a_dispersion_out_of_range_is_named_with_its_whole_allowed_range(tmp_path):
+    f = tmp_path / "d.toml"
+    f.write_text("[dispersions]\nreceiver_mass_pct = 60.0\n")
+    with pytest.raises(ValueError) as info:
+        load_dispersions(f)
+    assert str(info.value).splitlines()[1:] == ["  receiver_mass_pct: must be >= 0 and <= 50, got 60.0"]

@@ -215,6 +215,10 @@ def test_unfrozen_turbulence_is_rejected_with_one_line():
     ({"hose": {"n_links": 1}}, "  hose.n_links: must be >= 2 and <= 400, got 1"),
     ({"flows": {"turbulence_sigma_mps": -1.0}}, "  flows.turbulence_sigma_mps: must be >= 0 and <= 30, got -1.0"),
     ({"controller": {"gains": {"H1": -3.0}}}, "  controller.gains.H1: must be >= 0 and <= 100, got -3.0"),
+    ({"flows": {"turbulence_sigma_mps": float("nan")}},
+     "  flows.turbulence_sigma_mps: Input should be a finite number; allowed >= 0 and <= 30"),
+    ({"timing": {"hose_substeps": 1.5}},
+     "  timing.hose_substeps: Input should be a valid integer; allowed >= 1 and <= 100"),
 ])
 def test_an_out_of_range_value_is_named_with_its_whole_allowed_range(raw, line):
     """pydantic names only the bound an input crossed; the error gives both, from the field."""

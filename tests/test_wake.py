@@ -200,7 +200,7 @@ def test_horseshoe_equals_its_three_general_segments_bit_for_bit(P, x0, z0, half
     semi_infinite_velocity(*P, x0, -half, z0, -1.0, 0.0, 0.0, -gamma, rc_leg, ref)
     got = np.zeros(3)
     _horseshoe(*P, x0, z0, half, gamma, rc_bound, rc_leg, got)
-    assert np.array_equal(np.abs(got), np.abs(ref)) and np.array_equal(got + 0.0, ref + 0.0)
+    assert np.array_equal(got, ref)  # bit for bit (array_equal takes -0.0 == 0.0)
 
 
 def test_growing_core_is_floored_at_the_constant_core_and_grows_as_sqrt_age():

@@ -67,6 +67,7 @@ from pydantic import BaseModel, ConfigDict, Field, StrictFloat, StrictStr, Valid
 from .io.paths import check_output_dir, inside, output_dir, safe_name
 from .io.paths import write_text as _write_text
 from .io.scenario import Scenario, load_scenario
+from .io.strict import error_message
 from .parallel import one_blas_thread
 from .preflight import check_controllers, check_flight_condition
 from .receiver.aircraft import AERO_NAMES
@@ -153,9 +154,7 @@ def load_dispersions(path: str | Path | None) -> Dispersions:
         msgs = []
         for e in exc.errors():
             loc = ".".join(map(str, e["loc"]))
-            msg = e["msg"]
-            if e["type"] == "value_error" and "error" in e.get("ctx", {}):
-                msg = str(e["ctx"]["error"])  # our own message, without pydantic's prefix
+            msg = error_message(Dispersions, e)
             msgs.append(f"  {loc}: {'unknown dispersion key' if e['type'] == 'extra_forbidden' else msg}"
                         + (f"; allowed: {', '.join(Dispersions.model_fields)}"
                            if e["type"] == "extra_forbidden" else ""))

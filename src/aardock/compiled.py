@@ -11,7 +11,10 @@ multi-threaded Dask worker runs its runs at once).
   machine. A division by a non-zero number gives the same result bit for bit in both models, so
   no run changes (every logged array of six runs compared); a zero divisor that would have
   raised from inside the loop now makes the state non-finite, and the loop's divergence check
-  stops the run there, saying when, which state and why, and keeping what it computed.
+  stops the run there, saying when, which state and why, and keeping what it computed. An
+  integer ``//`` or ``%`` by zero gives 0 in this model (no error, nothing non-finite), so a
+  kernel guards every integer divisor it does not know to be non-zero (today's all are: a
+  constant, a count >= 1, or ``max(1, ...)``).
 """
 
 from __future__ import annotations

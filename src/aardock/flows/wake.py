@@ -175,8 +175,10 @@ def _horseshoe(x, y, z, x0, z0, half, gamma, rc_bound, rc_leg, out3):
     in: dl = (0, 2 half, 0) and e = (-1, 0, 0) make the cross products dl x rA = 2 half
     (raz, 0, -rax) and e x rA = (0, raz, -ray), and the bound vortex's ends are the legs'
     starts, so the three segments share rax, raz and two distances. Every dropped term is a
-    product with an exact zero or one, so for finite inputs the sum equals the three general
-    calls' bit for bit (``tests/test_wake.py`` checks it); it does a third of their work.
+    product with an exact zero or one, so the sum equals the three general calls' bit for bit
+    (up to the sign of a zero; ``tests/test_wake.py`` checks it) wherever no intermediate
+    product overflows and the core radii are > 0, as they are for every validated wake; it
+    does a third of their work.
     """
     k4pi = 4.0 * math.pi
     rax = x - x0

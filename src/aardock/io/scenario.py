@@ -39,7 +39,7 @@ from ..control.lqr_gains import LqrGains
 from ..docking.spec import Docking
 from ..sensing.spec import Navigation, Sensors
 from .datafiles import data_names, data_path, is_file, read_toml
-from .strict import StrictModel, _shown
+from .strict import StrictModel, _shown, error_message
 
 _STRICT = ConfigDict(extra="forbid", frozen=True)
 _F = dict(allow_inf_nan=False)
@@ -462,30 +462,6 @@ def _loc_part(part: object) -> str:
     return s if re.fullmatch(r"[A-Za-z0-9_-]+", s) else _shown(repr(s))
 
 
-_BOUND_ERRORS = ("greater_than", "greater_than_equal", "less_than", "less_than_equal")
-
-
-def _allowed_range(model: type[BaseModel], loc: tuple) -> str | None:
-    """The whole allowed range of the numeric field at ``loc`` of ``model``, e.g. ">= 1 and
-    <= 100", from its declared bounds (pydantic names only the bound an input crossed), or None
-    where the path does not lead through models to a field with bounds."""
-    info = None
-    for i, part in enumerate(loc):
-        if not (isinstance(model, type) and issubclass(model, BaseModel)) or part not in model.model_fields:
-            return None
-        info = model.model_fields[part]
-        if i < len(loc) - 1:
-            args = [a for a in typing.get_args(info.annotation) if a is not type(None)]
-            model = args[0] if len(args) == 1 else info.annotation
-    bounds = []
-    for m in info.metadata if info is not None else ():
-        for attr, op in (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<=")):
-            v = getattr(m, attr, None)
-            if v is not None:
-                bounds.append(f"{op} {v:g}" if isinstance(v, float) else f"{op} {v}")
-    return " and ".join(bounds) or None
-
-
 def validate_scenario(raw: dict, origin: str = "scenario") -> Scenario:
     """Validate a scenario mapping; errors name the offending keys, one line per field (at most
     MAX_ERROR_LINES, then a count of the others)."""
@@ -499,13 +475,7 @@ def validate_scenario(raw: dict, origin: str = "scenario") -> Scenario:
         errors = exc.errors()
         for err in errors:
             loc = ".".join(_loc_part(p) for p in err["loc"]) or "(scenario)"
-            msg = err["msg"]
-            if err["type"] == "extra_forbidden":
-                msg = "unknown key"
-            elif err["type"] in _BOUND_ERRORS and (allowed := _allowed_range(Scenario, tuple(err["loc"]))):
-                msg = f"must be {allowed}, got {_shown(repr(err.get('input')), 60)}"
-            elif err["type"] == "value_error" and "error" in err.get("ctx", {}):
-                msg = str(err["ctx"]["error"])  # our own message, without pydantic's prefix
+            msg = "unknown key" if err["type"] == "extra_forbidden" else error_message(Scenario, err)
             lines.append(f"  {loc}: {' '.join(_shown(msg, 600).split())}")
         if len(lines) > MAX_ERROR_LINES:
             lines = lines[:MAX_ERROR_LINES] + [f"  ... and {len(lines) - MAX_ERROR_LINES} more error(s)"]
