@@ -234,6 +234,31 @@ def hose_accel_ext(pos, vel, pod_pos, pod_vel, pod_acc, wind_nodes, rho, ext_for
     The probe then carries the drogue's drag; its reaction on the receiver is not modelled.
     """
     n = pos.shape[0] - 1
+    for k in range(3):
+        pos[0, k] = pod_pos[k]
+        vel[0, k] = pod_vel[k]
+    tri_a = work[W_TRI_A].reshape(3 * (n + 1))
+    tri_b = work[W_TRI_B].reshape(3 * (n + 1))
+    return _hose_accel_core(pos, vel, pod_acc, wind_nodes, rho, ext_force, params, work[W_FORCE],
+                            work[W_LINK], tri_a[0:n], tri_a[n + 1:2 * n + 1], tri_a[2 * n + 2:3 * n + 2],
+                            tri_b[0:n], tri_b[n + 1:2 * n + 1], work[W_REEL].reshape(3 * (n + 1))[0:n],
+                            acc_out, tension_out, link, ldot, reel_on, length, speed, tension_set,
+                            damping, drum_mass, length_full, length_min, coupled, tip_pos, tip_vel)
+
+
+@kernel
+def _hose_accel_core(pos, vel, pod_acc, wind_nodes, rho, ext_force, params, force, dvec, sub, diag,
+                     sup, rhs, cwork, sens, acc_out, tension_out, link, ldot, reel_on, length, speed,
+                     tension_set, damping, drum_mass, length_full, length_min, coupled, tip_pos,
+                     tip_vel):
+    """``hose_accel_ext`` on its scratch views, with the pod's rows 0 of pos, vel already set.
+
+    force, dvec (N+1, 3); sub, diag, sup, rhs, cwork, sens (N,): the views of ``hose_accel_ext``
+    (HOSE_WORK_BLOCKS). ``hose_step_ext`` takes them once per step and calls this at every RK4
+    stage: a view is an array with a reference count, and taking ten of them at every stage
+    cost more than their arithmetic (``docs/ARCHITECTURE.md``, views taken once).
+    """
+    n = pos.shape[0] - 1
     p = params[0]
     g = p.g_mps2
     radius = p.outer_radius_m
@@ -242,18 +267,6 @@ def hose_accel_ext(pos, vel, pod_pos, pod_vel, pod_acc, wind_nodes, rho, ext_for
     scale = link / p.link_length_m  # exactly 1.0 at the record's link length
     inv_m = 1.0 / (p.node_mass_kg * scale)
     inv_md = 1.0 / (p.drogue_node_mass_kg + 0.5 * p.node_mass_kg * (scale - 1.0))
-    for k in range(3):
-        pos[0, k] = pod_pos[k]
-        vel[0, k] = pod_vel[k]
-    force = work[W_FORCE]
-    dvec = work[W_LINK]  # each link vector computed once, used by the drag and the tension rows
-    tri_a = work[W_TRI_A].reshape(3 * (n + 1))
-    tri_b = work[W_TRI_B].reshape(3 * (n + 1))
-    sub = tri_a[0:n]
-    diag = tri_a[n + 1:2 * n + 1]
-    sup = tri_a[2 * n + 2:3 * n + 2]
-    rhs = tri_b[0:n]
-    cwork = tri_b[n + 1:2 * n + 1]
     lrate = ldot * ldot
     w_node = g / inv_m
 
@@ -328,7 +341,6 @@ def hose_accel_ext(pos, vel, pod_pos, pod_vel, pod_acc, wind_nodes, rho, ext_for
     thomas_solve(sub, diag, sup, rhs, cwork, tension_out)
     lddot = 0.0
     if reel_on:
-        sens = work[W_REEL].reshape(3 * (n + 1))[0:n]
         for k in range(n):
             rhs[k] = -link
         thomas_solve(sub, diag, sup, rhs, cwork, sens)
@@ -454,6 +466,19 @@ def hose_step_ext(pos, vel, pod_pos, pod_vel, pod_acc, wind_nodes, rho, ext_forc
     sv = work[W_SV]
     acc = work[W_ACC]
     tension = hose_tensions(work, n)
+    # the stages' scratch views, taken once (``_hose_accel_core``)
+    force = work[W_FORCE]
+    dvec = work[W_LINK]
+    tri_a = work[W_TRI_A].reshape(3 * (n + 1))
+    tri_b = work[W_TRI_B].reshape(3 * (n + 1))
+    sub = tri_a[0:n]
+    diag = tri_a[n + 1:2 * n + 1]
+    sup = tri_a[2 * n + 2:3 * n + 2]
+    rhs = tri_b[0:n]
+    cwork = tri_b[n + 1:2 * n + 1]
+    sens = work[W_REEL].reshape(3 * (n + 1))[0:n]
+    tip_pos = tip[0]
+    tip_vel = tip[1]
     l_rec = params[0].link_length_m
     L0 = 0.0
     v0 = 0.0
@@ -465,9 +490,10 @@ def hose_step_ext(pos, vel, pod_pos, pod_vel, pod_acc, wind_nodes, rho, ext_forc
         if coupled:
             _tip_at(tip_p0, tip_v0, tip_p1, tip_v1, dt, t0, tip)
         lk = L0 / n if reel_on else l_rec
-        a = hose_accel_ext(pos, vel, pos[0], vel[0], pod_acc, wind_nodes, rho, ext_force, params,
-                           work, acc, tension, lk, -v0 / n, reel_on, L0, v0, tension_set, damping,
-                           drum_mass, length_full, length_min, coupled, tip[0], tip[1])
+        a = _hose_accel_core(pos, vel, pod_acc, wind_nodes, rho, ext_force, params, force, dvec,
+                             sub, diag, sup, rhs, cwork, sens, acc, tension, lk, -v0 / n, reel_on,
+                             L0, v0, tension_set, damping, drum_mass, length_full, length_min,
+                             coupled, tip_pos, tip_vel)
         sL = -v0  # RK4 slope sums of the reel state
         sV = -n * a
         Ls = L0 + 0.5 * h * sL
@@ -485,9 +511,10 @@ def hose_step_ext(pos, vel, pod_pos, pod_vel, pod_acc, wind_nodes, rho, ext_forc
             if coupled:
                 _tip_at(tip_p0, tip_v0, tip_p1, tip_v1, dt, tc, tip)
             lk = Ls / n if reel_on else l_rec
-            a = hose_accel_ext(xs, vs, xs[0], vs[0], pod_acc, wind_nodes, rho, ext_force, params,
-                               work, acc, tension, lk, -Vs / n, reel_on, Ls, Vs, tension_set,
-                               damping, drum_mass, length_full, length_min, coupled, tip[0], tip[1])
+            a = _hose_accel_core(xs, vs, pod_acc, wind_nodes, rho, ext_force, params, force, dvec,
+                                 sub, diag, sup, rhs, cwork, sens, acc, tension, lk, -Vs / n,
+                                 reel_on, Ls, Vs, tension_set, damping, drum_mass, length_full,
+                                 length_min, coupled, tip_pos, tip_vel)
             wgt = 2.0 if stage < 3 else 1.0
             cn = 0.5 * h if stage == 1 else h
             sL += wgt * (-Vs)
