@@ -164,7 +164,7 @@ def _short(scn: Scenario) -> Scenario:
 
 
 def classify(raw: dict, folder: Path, run: bool) -> tuple[str, dict | None]:
-    """('refused' | 'refused-trim' | 'accepted' | 'run-completed' | 'run-diverged', metrics).
+    """('refused' | 'refused-preflight' | 'accepted' | 'run-completed' | 'run-diverged', metrics).
     Anything but a ValueError from the checks, or any exception from a run, fails the test; so
     do a refusal that names no field and a completed run with a non-finite metric."""
     path = folder / "fuzz.toml"
@@ -177,8 +177,9 @@ def classify(raw: dict, folder: Path, run: bool) -> tuple[str, dict | None]:
     try:
         check_flight_condition(scn)
     except ValueError as exc:
-        assert "tanker.altitude_m" in str(exc) and "\n" not in str(exc), str(exc)
-        return "refused-trim", None
+        msg = str(exc)
+        assert ("tanker.altitude_m" in msg or "timing.hose_substeps" in msg) and "\n" not in msg, msg
+        return "refused-preflight", None
     if not run:
         return "accepted", None
     from aardock.io.results import metrics_of
@@ -244,8 +245,8 @@ def test_big_fuzz_batch():
 
     t0 = time.perf_counter()
     one()
-    report = {"files": counts["files"], "refused": counts["refused"] + counts["refused-trim"],
-              "refused_by_validation": counts["refused"], "refused_by_trim_check": counts["refused-trim"],
+    report = {"files": counts["files"], "refused": counts["refused"] + counts["refused-preflight"],
+              "refused_by_validation": counts["refused"], "refused_by_preflight": counts["refused-preflight"],
               "accepted": counts["run-completed"] + counts["run-diverged"] + counts["exceptions"]
               + counts["non-finite metrics"],
               "accepted_and_run": counts["run-completed"] + counts["run-diverged"],
@@ -294,6 +295,8 @@ def files(tmp_path_factory):
     (d / "rev.toml").write_text("[dispersions]\ntanker_mass_kg = [120000.0, 70000.0]\n")
     (d / "big.toml").write_text("[dispersions]\nturbulence_sigma_mps = [0.5, 300.0]\n")
     (d / "navrate.toml").write_text('base = "case1-light"\n[controller.gains]\ndrogue_rate = "navigation"\n')
+    (d / "longstep.toml").write_text('base = "case2-moderate"\n[timing]\ndt_s = 0.1\n')
+    (d / "finehose.toml").write_text('base = "case2-moderate"\n[hose]\nn_links = 400\n')
     return d
 
 
@@ -351,6 +354,11 @@ BAD_LINES = [
                                      "--validate-runs", "-1", "--out", "{d}/t.toml"], ["--validate-runs", ">= 0"], 2),
     ("drogue-rate-without-filter", ["run", "{d}/navrate.toml", "--out", "{d}/o6"],
      ["drogue_rate", "navigation.filter = 'kalman'"], 2),
+    # inside their declared ranges, but the hose's RK4 substep is unstable (it used to blow up in the settling)
+    ("hose-step-too-long", ["run", "{d}/longstep.toml", "--out", "{d}/o6"],
+     ["timing.dt_s = 0.1 s", "timing.hose_substeps = 1", "hose_substeps >= 3"], 2),
+    ("hose-links-too-fine", ["run", "{d}/finehose.toml", "--out", "{d}/o6"],
+     ["hose.n_links = 400", "hose_substeps >= 12"], 2),
     ("missing-scenario-file", ["run", "{d}/missing.toml", "--out", "{d}/o6"], ["missing.toml", "does not exist"], 2),
     ("scenario-name-traversal", ["run", "{d}/evil.toml", "--out", "{d}/o6"], ["evil.toml", "name"], 2),
     ("binary-run-file", ["plot", "{d}/junk.nc"], ["junk.nc", "not a readable netCDF"], 2),

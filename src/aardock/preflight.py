@@ -1,6 +1,6 @@
 """What every command checks before it runs, beyond a scenario's own validation: the
-controllers named, and the flight condition (the receiver must trim, level and at its
-pre-contact station). An edge module: it uses the physics and the set-up (``sim.build``)."""
+controllers named, the hose's step (stable for the hose's fastest mode), and the flight
+condition (the receiver must trim, level and at its pre-contact station). An edge module: it uses the physics and the set-up (``sim.build``)."""
 
 from __future__ import annotations
 
@@ -30,15 +30,69 @@ def check_controllers(controllers, option: str = "controllers") -> tuple[str, ..
     return tuple(dict.fromkeys(items))
 
 
+# ASSUMPTION (margin): the check allows 90 % of RK4's stability limit, for the tension's rise over
+# its static value in turbulence; the static hose of the shipped scenarios stays finite to
+# about 0.9 of the limit and blows up above it (tests/test_preflight.py).
+HOSE_STEP_MARGIN = 0.9
+
+
+def check_hose_step(scn: Scenario) -> None:
+    """Raise ValueError (one line) naming timing.dt_s, timing.hose_substeps and hose.n_links
+    when the hose's explicit RK4 substep h = dt_s / hose_substeps is unstable for the hose's
+    fastest mode, before any work starts (otherwise the settling blows up and the run stops
+    with no setting named).
+
+    The fastest mode: the transverse wave of ``hose.lumped.fastest_wave_rad_s`` at the largest
+    link tension of the hose's static shape at the tanker's speed and density in the steady
+    wind; with docking and a reel also at the reel's largest tension (T_set + c v_max) and its
+    shortest links ((L - take-up) / N), and the latched coupling's spring-damper on the drogue
+    node, |lambda| = w (zeta + sqrt(zeta^2 - 1)) (zeta >= 1) or w, w = sqrt(k_c / m_N). Allowed:
+    |lambda| h <= ``HOSE_STEP_MARGIN`` x 2 sqrt 2 (classical RK4 on the imaginary axis)."""
+    import math
+
+    from .hose.lumped import RK4_IMAGINARY_LIMIT, fastest_wave_rad_s, hose_params, load_hose, static_equilibrium
+    from .hose.reel import load_reel
+    from .receiver.atmosphere import G0, density
+
+    spec = load_hose(scn.hose.name, n_links=scn.hose.n_links)
+    rho = float(density(-scn.tanker.altitude_m, 1 if scn.receiver.density_model == "exponential" else 0))
+    _, tension = static_equilibrium(spec, scn.tanker.speed_mps, rho, G0, wind=scn.flows.steady_wind_ned_mps,
+                                    return_tension=True)
+    fastest = fastest_wave_rad_s(spec, float(tension.max()))
+    dock = scn.docking
+    if dock.enabled:
+        if dock.reel != "none":
+            reel = load_reel(dock.reel)
+            low, high = reel.tension_band()
+            short = (spec.length_m - reel.take_up_max_m) / spec.n_links
+            fastest = max(fastest, fastest_wave_rad_s(spec, max(float(tension.max()), high), short))
+        p = hose_params(spec, G0)[0]
+        k, c, m = p["coupling_stiffness_Npm"], p["coupling_damping_Nspm"], p["drogue_node_mass_kg"]
+        if k > 0.0:
+            w = math.sqrt(k / m)
+            zeta = c / (2.0 * math.sqrt(k * m))
+            fastest = max(fastest, w * (zeta + math.sqrt(zeta * zeta - 1.0)) if zeta >= 1.0 else w)
+    t = scn.timing
+    h_max = HOSE_STEP_MARGIN * RK4_IMAGINARY_LIMIT / fastest
+    if t.dt_s / t.hose_substeps > h_max:
+        need = math.ceil(t.dt_s / h_max - 1e-9)
+        raise ValueError(
+            f"timing.dt_s = {t.dt_s} s over timing.hose_substeps = {t.hose_substeps} is too long a hose step for "
+            f"hose.n_links = {spec.n_links}: the hose's fastest mode ({fastest:.0f} rad/s) needs dt_s / hose_substeps "
+            f"<= {h_max:.4g} s to stay stable; use hose_substeps >= {need}, a smaller dt_s or fewer n_links")
+
+
 def check_flight_condition(scn: Scenario, station: bool = True) -> None:
     """Raise ValueError (one line) naming tanker.altitude_m and tanker.speed_mps when the receiver
     cannot trim there: level flight in the steady wind, with the truth plant (``dispersion``)
     as a run trims it; with station, also in the wind at its pre-contact station (the tanker's
     wake, whose strength grows with tanker.mass_kg and falls with speed and density), by the
-    set-up a run makes, without the hose settling (a few tens of ms). Used by ``scenario check``
-    and by every command before it runs."""
+    set-up a run makes, without the hose settling (a few tens of ms). First the hose step
+    (``check_hose_step``). Used by ``scenario check`` and by every command before it runs."""
     from .receiver.aircraft import load_aircraft, scenario_truth_params
     from .receiver.trim import TrimError, trim_level
+
+    check_hose_step(scn)
 
     where = (f"tanker.altitude_m = {scn.tanker.altitude_m} m and tanker.speed_mps = {scn.tanker.speed_mps} m/s")
     data = load_aircraft(scn.receiver.aircraft)

@@ -550,6 +550,27 @@ def hose_step_ext(pos, vel, pod_pos, pod_vel, pod_acc, wind_nodes, rho, ext_forc
 
 
 # ---- statics (Python; may allocate) --------------------------------------------------------
+RK4_IMAGINARY_LIMIT = 2.0 * math.sqrt(2.0)  # classical RK4 is stable on the imaginary axis to |omega h| = 2 sqrt 2
+
+
+def fastest_wave_rad_s(spec: HoseSpec, tension_N: float, link_m: float | None = None) -> float:
+    """Angular frequency [rad/s] of the hose's fastest transverse mode at tension tension_N [N].
+
+    Each interior node (mass m = mu l) is pulled back toward the line of its neighbours by the
+    links' tension: m x_j'' = (T / l) (x_(j+1) - 2 x_j + x_(j-1)) for small transverse x, whose
+    modes are omega_k = 2 sqrt(T / (m l)) sin(k pi / (2 N)) (the discrete string; e.g. Meirovitch,
+    Fundamentals of Vibrations, the beaded string), so the fastest one is
+    omega_max ~ 2 sqrt(T / (mu l^2)) = (2 / l) sqrt(T / mu): twice the wave speed sqrt(T / mu)
+    over the link length. With the largest tension along the hose it bounds the fastest mode
+    of the whole, drag-loaded hose (``tests/test_hose.py`` checks it against the eigenvalues of
+    the linearised ``hose_accel``). An explicit RK4 substep h is stable only while
+    omega_max h <= ``RK4_IMAGINARY_LIMIT``; link_m: the link length (default L / N; shorter
+    while a reel has taken hose in).
+    """
+    link = spec.length_m / spec.n_links if link_m is None else link_m
+    return 2.0 / link * math.sqrt(tension_N / spec.mass_per_length_kgpm)
+
+
 def static_equilibrium(spec: HoseSpec, V_air: float, rho: float, g: float = G0,
                        wind=(0.0, 0.0, 0.0), return_tension: bool = False):
     """Steady shape of the hose behind a pod flying north at V_air [m/s] through still air.

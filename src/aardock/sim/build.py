@@ -214,6 +214,11 @@ def build(scn: Scenario, hose_state=None) -> Setup:
         # settle the hose in the steady flows (wake, bow wave; no turbulence) and re-place the pod
         for _ in range(2):
             settled = _settle(world, x0, hpos, hvel, scn.hose.settle_s)
+            if not np.isfinite(settled).all():
+                t = scn.timing
+                raise ValueError(f"the hose's settling diverged with timing.dt_s = {t.dt_s} s, timing.hose_substeps = "
+                                 f"{t.hose_substeps} and hose.n_links = {scn.hose.n_links}: use more hose_substeps, "
+                                 f"a smaller dt_s or fewer n_links (aardock.preflight.check_hose_step)")
             shift = drogue_target - settled[-1]
             shift[0] = 0.0
             world = world._replace(pod_offset_ned=world.pod_offset_ned + shift)
