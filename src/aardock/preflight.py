@@ -1,6 +1,7 @@
 """What every command checks before it runs, beyond a scenario's own validation: the
 controllers named, the hose's step (stable for the hose's fastest mode), and the flight
-condition (the receiver must trim, level and at its pre-contact station). An edge module: it uses the physics and the set-up (``sim.build``)."""
+condition (the receiver must trim, level and at its pre-contact station). An edge module: it
+uses the physics and the set-up (``sim.build``)."""
 
 from __future__ import annotations
 
