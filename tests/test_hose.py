@@ -18,12 +18,14 @@ from aardock.hose.lumped import (
     W_ACC,
     W_FORCE,
     W_LINK,
+    W_REEL,
     W_SV,
     W_SX,
     W_TRI_A,
     W_TRI_B,
     W_VS,
     W_XS,
+    _thomas_in_work,
     hose_accel,
     hose_params,
     hose_project,
@@ -220,6 +222,25 @@ def test_thomas_matches_dense_and_banded_solvers(seed):
     np.testing.assert_allclose(x, np.linalg.solve(dense, rhs), rtol=1e-12, atol=1e-14)
     banded = np.vstack([np.r_[0.0, sup[:-1]], diag, np.r_[sub[1:], 0.0]])
     np.testing.assert_allclose(x, solve_banded((1, 1), banded, rhs), rtol=1e-12, atol=1e-14)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("out_block", [W_TRI_B, W_REEL])
+def test_the_solve_in_the_scratch_gives_thomas_solves_bits(seed, out_block):
+    # the tension solve the RK4 stages use reads the system from the scratch's columns
+    rng = np.random.default_rng(seed)
+    n = 20
+    sub, sup = rng.uniform(-1, 1, n), rng.uniform(-1, 1, n)
+    sub[0] = sup[-1] = 0.0
+    diag = np.abs(sub) + np.abs(sup) + rng.uniform(0.1, 2.0, n)
+    rhs = rng.normal(size=n)
+    x, cwork = np.zeros(n), np.zeros(n)
+    thomas_solve(sub, diag, sup, rhs, cwork, x)
+    work = hose_workspace(n)
+    work[W_TRI_A, :n, 0], work[W_TRI_A, :n, 1], work[W_TRI_A, :n, 2] = sub, diag, sup
+    work[W_TRI_B, :n, 0] = rhs
+    _thomas_in_work(work, n, out_block)
+    assert np.array_equal(work[out_block, :n, 2 if out_block == W_TRI_B else 0], x)
 
 
 def test_drogue_node_carries_drogue_plus_half_link():

@@ -55,14 +55,14 @@ class WorkBlock(NamedTuple):
 # ---- scratch blocks of work (len(HOSE_WORK_BLOCKS), N+1, 3); hose_workspace says why not a record
 HOSE_WORK_BLOCKS = (
     WorkBlock("force", "N", "external (non-tension) force on each node"),
-    WorkBlock("tri_a", "mixed", "flattened: sub | diag | sup of the tension system"),
-    WorkBlock("tri_b", "mixed", "flattened: rhs | Thomas c' | tensions [N] (hose_step scratch)"),
+    WorkBlock("tri_a", "mixed", "columns: sub | diag | sup of the tension system, row k = link k + 1"),
+    WorkBlock("tri_b", "mixed", "columns: rhs | Thomas c' | tensions [N], row k = link k + 1"),
     WorkBlock("xs", "m", "RK4 stage positions"),
     WorkBlock("vs", "m/s", "RK4 stage velocities"),
     WorkBlock("sx", "m/s", "RK4 weighted sum of position slopes"),
     WorkBlock("sv", "m/s2", "RK4 weighted sum of velocity slopes"),
     WorkBlock("acc", "m/s2", "RK4 stage accelerations"),
-    WorkBlock("reel", "mixed", "flattened: tensions per unit link acceleration S [N s2/m] | reel RK4 scratch"),
+    WorkBlock("reel", "N s2/m", "column 0: tensions per unit link acceleration S, row k = link k + 1"),
     WorkBlock("link", "m", "link vectors d_j = x_j - x_{j-1} (row j; row 0 unused)"),
 )
 _WORK_INDEX = {b.name: i for i, b in enumerate(HOSE_WORK_BLOCKS)}
@@ -237,26 +237,45 @@ def hose_accel_ext(pos, vel, pod_pos, pod_vel, pod_acc, wind_nodes, rho, ext_for
     for k in range(3):
         pos[0, k] = pod_pos[k]
         vel[0, k] = pod_vel[k]
-    tri_a = work[W_TRI_A].reshape(3 * (n + 1))
-    tri_b = work[W_TRI_B].reshape(3 * (n + 1))
-    return _hose_accel_core(pos, vel, pod_acc, wind_nodes, rho, ext_force, params, work[W_FORCE],
-                            work[W_LINK], tri_a[0:n], tri_a[n + 1:2 * n + 1], tri_a[2 * n + 2:3 * n + 2],
-                            tri_b[0:n], tri_b[n + 1:2 * n + 1], work[W_REEL].reshape(3 * (n + 1))[0:n],
-                            acc_out, tension_out, link, ldot, reel_on, length, speed, tension_set,
-                            damping, drum_mass, length_full, length_min, coupled, tip_pos, tip_vel)
+    lddot = _hose_accel_core(pos, vel, pod_acc, wind_nodes, rho, ext_force, params, work, acc_out,
+                             link, ldot, reel_on, length, speed, tension_set, damping, drum_mass,
+                             length_full, length_min, coupled, tip_pos, tip_vel)
+    for k in range(n):
+        tension_out[k] = work[W_TRI_B, k, 2]
+    return lddot
 
 
 @kernel
-def _hose_accel_core(pos, vel, pod_acc, wind_nodes, rho, ext_force, params, force, dvec, sub, diag,
-                     sup, rhs, cwork, sens, acc_out, tension_out, link, ldot, reel_on, length, speed,
-                     tension_set, damping, drum_mass, length_full, length_min, coupled, tip_pos,
-                     tip_vel):
-    """``hose_accel_ext`` on its scratch views, with the pod's rows 0 of pos, vel already set.
+def _thomas_in_work(work, n, out_block):
+    """``thomas_solve`` of the tension system held in the hose scratch (``HOSE_WORK_BLOCKS``:
+    sub, diag, sup in the columns of block tri_a, the right-hand side and c' in columns 0 and 1
+    of tri_b), into column 0 of block out_block (2: the tensions, column 2 of tri_b, instead).
+    The same operations in the same order as ``thomas_solve``, so the same bits."""
+    col = 2 if out_block == W_TRI_B else 0
+    a = work[W_TRI_A]
+    b = work[W_TRI_B]
+    x = work[out_block]
+    b[0, 1] = a[0, 2] / a[0, 1]
+    x[0, col] = b[0, 0] / a[0, 1]
+    for i in range(1, n):
+        m = a[i, 1] - a[i, 0] * b[i - 1, 1]
+        b[i, 1] = a[i, 2] / m
+        x[i, col] = (b[i, 0] - a[i, 0] * x[i - 1, col]) / m
+    for i in range(n - 2, -1, -1):
+        x[i, col] -= b[i, 1] * x[i + 1, col]
 
-    force, dvec (N+1, 3); sub, diag, sup, rhs, cwork, sens (N,): the views of ``hose_accel_ext``
-    (HOSE_WORK_BLOCKS). ``hose_step_ext`` takes them once per step and calls this at every RK4
-    stage: a view is an array with a reference count, and taking ten of them at every stage
-    cost more than their arithmetic (``docs/ARCHITECTURE.md``, views taken once).
+
+@kernel
+def _hose_accel_core(pos, vel, pod_acc, wind_nodes, rho, ext_force, params, work, acc_out, link,
+                     ldot, reel_on, length, speed, tension_set, damping, drum_mass, length_full,
+                     length_min, coupled, tip_pos, tip_vel):
+    """``hose_accel_ext`` with the pod's rows 0 of pos, vel already set, its tensions left in
+    the scratch (column 2 of block tri_b, ``hose_tensions``).
+
+    Every scratch array is a block of work indexed in place, not a view: a compiled function
+    takes a reference on each array it is passed, and a view is one more array, so the ten
+    views and arguments that this had at each of the four RK4 stages cost more than their
+    arithmetic (``docs/ARCHITECTURE.md``, views taken once).
     """
     n = pos.shape[0] - 1
     p = params[0]
@@ -267,6 +286,10 @@ def _hose_accel_core(pos, vel, pod_acc, wind_nodes, rho, ext_force, params, forc
     scale = link / p.link_length_m  # exactly 1.0 at the record's link length
     inv_m = 1.0 / (p.node_mass_kg * scale)
     inv_md = 1.0 / (p.drogue_node_mass_kg + 0.5 * p.node_mass_kg * (scale - 1.0))
+    force = work[W_FORCE]
+    dvec = work[W_LINK]
+    tri = work[W_TRI_A]
+    sys_b = work[W_TRI_B]
     lrate = ldot * ldot
     w_node = g / inv_m
 
@@ -325,7 +348,7 @@ def _hose_accel_core(pos, vel, pod_acc, wind_nodes, rho, ext_force, params, forc
         wx = vel[j, 0] - vel[j - 1, 0]
         wy = vel[j, 1] - vel[j - 1, 1]
         wz = vel[j, 2] - vel[j - 1, 2]
-        diag[k] = (dx * dx + dy * dy + dz * dz) * inv_link * (im_j + im_p)
+        tri[k, 1] = (dx * dx + dy * dy + dz * dz) * inv_link * (im_j + im_p)
         r = wx * wx + wy * wy + wz * wz
         r -= lrate
         r += im_j * (dx * force[j, 0] + dy * force[j, 1] + dz * force[j, 2])
@@ -333,32 +356,33 @@ def _hose_accel_core(pos, vel, pod_acc, wind_nodes, rho, ext_force, params, forc
             r -= dx * pod_acc[0] + dy * pod_acc[1] + dz * pod_acc[2]
         else:
             r -= im_p * (dx * force[j - 1, 0] + dy * force[j - 1, 1] + dz * force[j - 1, 2])
-            sub[k] = -im_p * couple
+            tri[k, 0] = -im_p * couple
         if j < n:
             couple = (dx * dvec[j + 1, 0] + dy * dvec[j + 1, 1] + dz * dvec[j + 1, 2]) * inv_link
-            sup[k] = -im_j * couple
-        rhs[k] = r
-    thomas_solve(sub, diag, sup, rhs, cwork, tension_out)
+            tri[k, 2] = -im_j * couple
+        sys_b[k, 0] = r
+    _thomas_in_work(work, n, W_TRI_B)
     lddot = 0.0
     if reel_on:
+        sens = work[W_REEL]
         for k in range(n):
-            rhs[k] = -link
-        thomas_solve(sub, diag, sup, rhs, cwork, sens)
-        lddot = (tension_set - tension_out[0] - damping * speed) / (sens[0] - drum_mass * n)
+            sys_b[k, 0] = -link
+        _thomas_in_work(work, n, W_REEL)
+        lddot = (tension_set - sys_b[0, 2] - damping * speed) / (sens[0, 0] - drum_mass * n)
         if (length >= length_full and speed <= 0.0 and lddot > 0.0) or (
                 length <= length_min and speed >= 0.0 and lddot < 0.0):
             lddot = 0.0
         for k in range(n):
-            tension_out[k] += lddot * sens[k]
+            sys_b[k, 2] += lddot * sens[k, 0]
 
     for k in range(3):
         acc_out[0, k] = pod_acc[k]
     for j in range(1, n):
-        t_in = tension_out[j - 1] * inv_link
-        t_out = tension_out[j] * inv_link
+        t_in = sys_b[j - 1, 2] * inv_link
+        t_out = sys_b[j, 2] * inv_link
         for k in range(3):
             acc_out[j, k] = inv_m * (force[j, k] - t_in * dvec[j, k] + t_out * dvec[j + 1, k])
-    t_in = tension_out[n - 1] * inv_link
+    t_in = sys_b[n - 1, 2] * inv_link
     for k in range(3):
         acc_out[n, k] = inv_md * (force[n, k] - t_in * dvec[n, k])
     return lddot
@@ -425,8 +449,7 @@ def _tip_at(p0, v0, p1, v1, dt, tau, tip):
 @kernel
 def hose_tensions(work, n):
     """The link tensions (N,) [N] of the last stage of ``hose_step`` (a view of the scratch)."""
-    tri_b = work[W_TRI_B].reshape(3 * (n + 1))
-    return tri_b[2 * n + 2:3 * n + 2]
+    return work[W_TRI_B, 0:n, 2]
 
 
 @kernel
@@ -465,18 +488,6 @@ def hose_step_ext(pos, vel, pod_pos, pod_vel, pod_acc, wind_nodes, rho, ext_forc
     sx = work[W_SX]
     sv = work[W_SV]
     acc = work[W_ACC]
-    tension = hose_tensions(work, n)
-    # the stages' scratch views, taken once (``_hose_accel_core``)
-    force = work[W_FORCE]
-    dvec = work[W_LINK]
-    tri_a = work[W_TRI_A].reshape(3 * (n + 1))
-    tri_b = work[W_TRI_B].reshape(3 * (n + 1))
-    sub = tri_a[0:n]
-    diag = tri_a[n + 1:2 * n + 1]
-    sup = tri_a[2 * n + 2:3 * n + 2]
-    rhs = tri_b[0:n]
-    cwork = tri_b[n + 1:2 * n + 1]
-    sens = work[W_REEL].reshape(3 * (n + 1))[0:n]
     tip_pos = tip[0]
     tip_vel = tip[1]
     l_rec = params[0].link_length_m
@@ -490,10 +501,9 @@ def hose_step_ext(pos, vel, pod_pos, pod_vel, pod_acc, wind_nodes, rho, ext_forc
         if coupled:
             _tip_at(tip_p0, tip_v0, tip_p1, tip_v1, dt, t0, tip)
         lk = L0 / n if reel_on else l_rec
-        a = _hose_accel_core(pos, vel, pod_acc, wind_nodes, rho, ext_force, params, force, dvec,
-                             sub, diag, sup, rhs, cwork, sens, acc, tension, lk, -v0 / n, reel_on,
-                             L0, v0, tension_set, damping, drum_mass, length_full, length_min,
-                             coupled, tip_pos, tip_vel)
+        a = _hose_accel_core(pos, vel, pod_acc, wind_nodes, rho, ext_force, params, work, acc, lk,
+                             -v0 / n, reel_on, L0, v0, tension_set, damping, drum_mass, length_full,
+                             length_min, coupled, tip_pos, tip_vel)
         sL = -v0  # RK4 slope sums of the reel state
         sV = -n * a
         Ls = L0 + 0.5 * h * sL
@@ -511,10 +521,9 @@ def hose_step_ext(pos, vel, pod_pos, pod_vel, pod_acc, wind_nodes, rho, ext_forc
             if coupled:
                 _tip_at(tip_p0, tip_v0, tip_p1, tip_v1, dt, tc, tip)
             lk = Ls / n if reel_on else l_rec
-            a = _hose_accel_core(xs, vs, pod_acc, wind_nodes, rho, ext_force, params, force, dvec,
-                                 sub, diag, sup, rhs, cwork, sens, acc, tension, lk, -Vs / n,
-                                 reel_on, Ls, Vs, tension_set, damping, drum_mass, length_full,
-                                 length_min, coupled, tip_pos, tip_vel)
+            a = _hose_accel_core(xs, vs, pod_acc, wind_nodes, rho, ext_force, params, work, acc,
+                                 lk, -Vs / n, reel_on, Ls, Vs, tension_set, damping, drum_mass,
+                                 length_full, length_min, coupled, tip_pos, tip_vel)
             wgt = 2.0 if stage < 3 else 1.0
             cn = 0.5 * h if stage == 1 else h
             sL += wgt * (-Vs)
