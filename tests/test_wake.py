@@ -198,8 +198,7 @@ def test_horseshoe_equals_its_three_general_segments_bit_for_bit(P, x0, z0, half
     segment_velocity(*P, x0, -half, z0, x0, half, z0, gamma, rc_bound, ref)
     semi_infinite_velocity(*P, x0, half, z0, -1.0, 0.0, 0.0, gamma, rc_leg, ref)
     semi_infinite_velocity(*P, x0, -half, z0, -1.0, 0.0, 0.0, -gamma, rc_leg, ref)
-    got = np.zeros(3)
-    _horseshoe(*P, x0, z0, half, gamma, rc_bound, rc_leg, got)
+    got = np.array(_horseshoe(*P, x0, z0, half, gamma, rc_bound, rc_leg, 0.0, 0.0, 0.0))
     assert np.array_equal(got, ref)  # bit for bit (array_equal takes -0.0 == 0.0)
 
 

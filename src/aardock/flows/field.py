@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from aardock.flows.wake import wake_velocity_xyz
+from aardock.flows.wake import wake_at, wake_velocity_xyz
 
 from ..compiled import kernel
 
@@ -157,6 +157,7 @@ def wake_samples_body(points_body, pos_ned, dcm_bn, tanker_pos_ned, params, samp
     p_ned = pos + C_bn^T p_body; W_body = C_bn W_ned, with dcm_bn (3, 3) mapping NED
     vectors to body axes. tmp3 is a (3,) work array.
     """
+    wake = params[0]
     for i in range(points_body.shape[0]):
         q0 = pos_ned[0] - tanker_pos_ned[0]
         q1 = pos_ned[1] - tanker_pos_ned[1]
@@ -165,7 +166,7 @@ def wake_samples_body(points_body, pos_ned, dcm_bn, tanker_pos_ned, params, samp
             q0 += dcm_bn[k, 0] * points_body[i, k]
             q1 += dcm_bn[k, 1] * points_body[i, k]
             q2 += dcm_bn[k, 2] * points_body[i, k]
-        wake_velocity_xyz(q0, q1, q2, params, tmp3)
+        tmp3[0], tmp3[1], tmp3[2] = wake_at(q0, q1, q2, wake)
         for j in range(3):
             samples_out[i, j] = (dcm_bn[j, 0] * tmp3[0] + dcm_bn[j, 1] * tmp3[1]
                                  + dcm_bn[j, 2] * tmp3[2])

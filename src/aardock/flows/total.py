@@ -20,7 +20,7 @@ from ..compiled import kernel
 from .bow_wave import bow_wave_velocity
 from .dryden import gust_at
 from .field import effective_wind, wake_samples_body
-from .wake import wake_velocity_xyz
+from .wake import wake_at
 
 FLOW_SWITCH_FIELDS = (
     records.Field("turbulence", (), "1", "1: frozen Dryden turbulence on"),
@@ -64,6 +64,7 @@ def node_winds(pos, tanker_pos, recv_pos, C, nose_body, U, fp, gx0, gdx, gtable,
     wave (the nose's induced velocity is rotated into NED); fp: ``FLOW_SWITCHES`` record.
     """
     sw = fp[0]
+    wake = wake_p[0]
     nx = recv_pos[0] + C[0, 0] * nose_body[0] + C[0, 1] * nose_body[1] + C[0, 2] * nose_body[2]
     ny = recv_pos[1] + C[1, 0] * nose_body[0] + C[1, 1] * nose_body[1] + C[1, 2] * nose_body[2]
     nz = recv_pos[2] + C[2, 0] * nose_body[0] + C[2, 1] * nose_body[1] + C[2, 2] * nose_body[2]
@@ -77,11 +78,11 @@ def node_winds(pos, tanker_pos, recv_pos, C, nose_body, U, fp, gx0, gdx, gtable,
             out[j, 1] += tmp6[1]
             out[j, 2] += tmp6[2]
         if sw.wake != 0.0:
-            wake_velocity_xyz(pos[j, 0] - tanker_pos[0], pos[j, 1] - tanker_pos[1],
-                              pos[j, 2] - tanker_pos[2], wake_p, tmp3)
-            out[j, 0] += tmp3[0]
-            out[j, 1] += tmp3[1]
-            out[j, 2] += tmp3[2]
+            u, v, w = wake_at(pos[j, 0] - tanker_pos[0], pos[j, 1] - tanker_pos[1],
+                              pos[j, 2] - tanker_pos[2], wake)
+            out[j, 0] += u
+            out[j, 1] += v
+            out[j, 2] += w
         if sw.bow_wave != 0.0:
             dx, dy, dz = pos[j, 0] - nx, pos[j, 1] - ny, pos[j, 2] - nz
             # relative position in body axes: C^T d

@@ -157,7 +157,12 @@ def core_radius(aft_m, params):
     Constant: rc0 = 0.035 b. Growing: rc = max(rc0, 2.24 sqrt(nu tau)), tau = aft/V,
     nu = 0.06 Gamma (docs/notes/flows-and-hose.md); the core of a leg is taken at the point's station.
     """
-    p = params[0]
+    return _core_radius(aft_m, params[0])
+
+
+@kernel
+def _core_radius(aft_m, p):
+    """``core_radius`` of the record p = params[0]."""
     rc0 = p.core_radius_m
     if p.growing_core == 0.0 or aft_m <= 0.0:
         return rc0
@@ -166,8 +171,8 @@ def core_radius(aft_m, params):
 
 
 @kernel
-def _horseshoe(x, y, z, x0, z0, half, gamma, rc_bound, rc_leg, out3):
-    """Add the velocity of one horseshoe at (x, y, z) to ``out3`` (m/s): the bound vortex from
+def _horseshoe(x, y, z, x0, z0, half, gamma, rc_bound, rc_leg, u, v, w):
+    """(u, v, w) plus the velocity of one horseshoe at (x, y, z) (m/s): the bound vortex from
     (x0, -half, z0) to (x0, +half, z0) along +y, the right leg from (x0, +half, z0) to -x inf,
     the left leg from -x inf to (x0, -half, z0) (minus a semi-infinite leg from there along -x).
 
@@ -197,8 +202,8 @@ def _horseshoe(x, y, z, x0, z0, half, gamma, rc_bound, rc_leg, out3):
     cos_a = 0.0 if ra_l == 0.0 else (dly * ray_l) / (l * ra_l)
     cos_b = 0.0 if ra_r == 0.0 else (dly * ray_r) / (l * ra_r)
     k = gamma / k4pi * (cos_a - cos_b) / ((h2 + rc_bound * rc_bound) * l)
-    out3[0] += k * cx
-    out3[2] += k * cz
+    u += k * cx
+    w += k * cz
     # legs along e = (-1, 0, 0): e x rA = (0, raz, -ray), h^2 = raz^2 + ray^2, cos = -rax / ra
     rc2 = rc_leg * rc_leg
     for sgn in range(2):
@@ -209,23 +214,31 @@ def _horseshoe(x, y, z, x0, z0, half, gamma, rc_bound, rc_leg, out3):
         h2 = raz * raz + ray * ray
         cos_a = 0.0 if ra == 0.0 else -rax / ra
         k = g / k4pi * (cos_a + 1.0) / (h2 + rc2)
-        out3[1] += k * raz
-        out3[2] += k * -ray
+        v += k * raz
+        w += k * -ray
+    return u, v, w
 
 
 @kernel
 def wake_velocity_xyz(x, y, z, params, out3):
     """Wake-induced velocity (m/s, NED) at (x, y, z) m relative to the tanker CG; writes out3."""
-    out3[0] = 0.0
-    out3[1] = 0.0
-    out3[2] = 0.0
-    p = params[0]
+    out3[0], out3[1], out3[2] = wake_at(x, y, z, params[0])
+
+
+@kernel
+def wake_at(x, y, z, p):
+    """``wake_velocity_xyz`` of the record p = params[0], returned as (u, v, w) (m/s, NED).
+
+    The form the loop calls at every receiver point and hose node: a record and floats in, a
+    tuple out, so no array is passed and no reference count taken per call."""
     rc0 = p.core_radius_m
-    _horseshoe(x, y, z, 0.0, 0.0, p.half_span_m, p.gamma_m2ps, rc0, core_radius(-x, params), out3)
+    u, v, w = _horseshoe(x, y, z, 0.0, 0.0, p.half_span_m, p.gamma_m2ps, rc0, _core_radius(-x, p),
+                         0.0, 0.0, 0.0)
     if p.tail_on != 0.0:
         xt = p.tail_x_m
-        _horseshoe(x, y, z, xt, p.tail_z_m, p.tail_half_span_m, p.tail_gamma_m2ps, rc0,
-                   core_radius(xt - x, params), out3)
+        u, v, w = _horseshoe(x, y, z, xt, p.tail_z_m, p.tail_half_span_m, p.tail_gamma_m2ps, rc0,
+                             _core_radius(xt - x, p), u, v, w)
+    return u, v, w
 
 
 @kernel
