@@ -183,7 +183,8 @@ def _horseshoe(x, y, z, x0, z0, half, gamma, rc_bound, rc_leg, u, v, w):
     product with an exact zero or one, so the sum equals the three general calls' bit for bit
     (up to the sign of a zero; ``tests/test_wake.py`` checks it) wherever no intermediate
     product overflows and the core radii are > 0, as they are for every validated wake; it
-    does a third of their work.
+    does a third of their work. Also exact, so also bit for bit: Gamma / 4 pi divided once for
+    the three segments, and the bound vortex's length |2 half| for sqrt((2 half)^2).
     """
     k4pi = 4.0 * math.pi
     rax = x - x0
@@ -195,25 +196,26 @@ def _horseshoe(x, y, z, x0, z0, half, gamma, rc_bound, rc_leg, u, v, w):
     ra_r = math.sqrt(rax2 + ray_r * ray_r + raz * raz)
     # bound vortex, A = left end, B = right end
     dly = half + half
-    l = math.sqrt(dly * dly)
+    l = abs(dly)  # = sqrt(dly * dly) exactly in binary floating point (Boldo, ARITH 2015)
     cx = dly * raz
     cz = -(dly * rax)
     h2 = (cx * cx + cz * cz) / (l * l)
     cos_a = 0.0 if ra_l == 0.0 else (dly * ray_l) / (l * ra_l)
     cos_b = 0.0 if ra_r == 0.0 else (dly * ray_r) / (l * ra_r)
-    k = gamma / k4pi * (cos_a - cos_b) / ((h2 + rc_bound * rc_bound) * l)
+    kg = gamma / k4pi  # the legs' -gamma / 4 pi is -kg exactly (division rounds symmetrically)
+    k = kg * (cos_a - cos_b) / ((h2 + rc_bound * rc_bound) * l)
     u += k * cx
     w += k * cz
     # legs along e = (-1, 0, 0): e x rA = (0, raz, -ray), h^2 = raz^2 + ray^2, cos = -rax / ra
     rc2 = rc_leg * rc_leg
     for sgn in range(2):
         if sgn == 0:
-            ray, ra, g = ray_r, ra_r, gamma
+            ray, ra, g = ray_r, ra_r, kg
         else:
-            ray, ra, g = ray_l, ra_l, -gamma
+            ray, ra, g = ray_l, ra_l, -kg
         h2 = raz * raz + ray * ray
         cos_a = 0.0 if ra == 0.0 else -rax / ra
-        k = g / k4pi * (cos_a + 1.0) / (h2 + rc2)
+        k = g * (cos_a + 1.0) / (h2 + rc2)
         v += k * raz
         w += k * -ray
     return u, v, w
