@@ -224,6 +224,27 @@ def test_dispersions_are_checked_against_the_scenario_and_a_missing_file_named(s
     assert not (tmp_path / "c").exists()
 
 
+def test_turbulence_levels_under_a_fixed_sigma_are_refused(short, tmp_path):
+    # case1-light sets flows.turbulence_sigma_mps: its level changes nothing but the table's column
+    from aardock.campaign import check_dispersions
+
+    p = tmp_path / "d.toml"
+    p.write_text('[dispersions]\nturbulence_level = ["light", "severe"]\n')
+    with pytest.raises(ValueError, match=r"turbulence_level .* flows.turbulence_sigma_mps = 0.5 m/s, which fixes"):
+        check_dispersions(short, load_dispersions(p))
+    unset = short.with_updates(flows={"turbulence_sigma_mps": None})
+    p.write_text('[dispersions]\nturbulence_level = ["light", "severe"]\nturbulence_sigma_mps = [0.3, 1.0]\n')
+    with pytest.raises(ValueError, match=r"turbulence_sigma_mps is dispersed too"):
+        check_dispersions(unset, load_dispersions(p))
+    p.write_text('[dispersions]\nturbulence_level = ["none", "light"]\n')  # on and off: a real dispersion
+    check_dispersions(short, load_dispersions(p))
+    p.write_text('[dispersions]\nturbulence_level = ["light", "severe"]\n')
+    check_dispersions(unset, load_dispersions(p))
+    from aardock.campaign import draw_run
+    sig = [draw_run(unset, load_dispersions(p), 7, k)[0] for k in range(12)]
+    assert {s.flows.turbulence for s in sig} == {"light", "severe"}
+
+
 @pytest.mark.parametrize("addr, ok", [
     ("tcp://10.0.0.5:8786", ("tcp", "10.0.0.5", 8786)), ("10.0.0.5:8786", ("tcp", "10.0.0.5", 8786)),
     ("tcp://[::1]:8786", ("tcp", "::1", 8786)), ("tls://sched.example:9000", ("tls", "sched.example", 9000)),

@@ -25,7 +25,7 @@ controller keeps its nominal model. ::
 
     [dispersions]
     turbulence_level = ["light", "moderate"]   # flows.turbulence, one of the list
-    turbulence_sigma_mps = [0.3, 1.2]          # flows.turbulence_sigma_mps
+    # turbulence_sigma_mps = [0.3, 1.2]        # flows.turbulence_sigma_mps (not with 2 levels)
     tanker_mass_kg = [70000.0, 120000.0]       # tanker.mass_kg
     receiver_mass_pct = 10                     # dispersion.mass_scale
     receiver_inertia_pct = 15                  # dispersion.inertia_scale (all four entries)
@@ -44,6 +44,10 @@ of that coefficient only: the scenario's factors on other coefficients are kept)
 drawn value is a column of the table (``mass_scale``, ``aero_scale_cLa``, ...). The values of
 run k are drawn in a fixed order (the keys above, coefficients in AERO_NAMES order), so adding
 ``aero_coefficient_pct`` to a file leaves the other values drawn for each run unchanged.
+
+A level only picks MIL-F-8785C's intensity, which a sigma replaces: two or more levels (other
+than "none") with a sigma, the scenario's or a dispersed one, are refused, since every run would
+fly the same turbulence whatever level its table row names.
 """
 
 from __future__ import annotations
@@ -171,7 +175,8 @@ _RANGE_FIELDS = {
 
 def check_dispersions(base: Scenario, disp: Dispersions, label: str = "dispersions") -> None:
     """ValueError (naming the dispersion key) unless every value the dispersions can draw gives a
-    valid scenario: both ends of each range, every turbulence level, the extreme factors."""
+    valid scenario: both ends of each range, every turbulence level, the extreme factors; and
+    unless each dispersion changes the runs (turbulence levels under a fixed sigma do not)."""
 
     def probe(key, value, **updates):
         try:
@@ -186,6 +191,15 @@ def check_dispersions(base: Scenario, disp: Dispersions, label: str = "dispersio
             probe(key, v, **{section: {field: v}})
     for lvl in disp.turbulence_level or ():
         probe("turbulence_level", lvl, flows={"turbulence": lvl})
+    levels = {lvl for lvl in disp.turbulence_level or () if lvl != "none"}
+    fixed = base.flows.turbulence_sigma_mps
+    if len(levels) > 1 and (fixed is not None or disp.turbulence_sigma_mps):
+        # a level only picks MIL-F-8785C's intensity, which a given sigma replaces (flows.dryden)
+        by = (f"the scenario sets flows.turbulence_sigma_mps = {fixed} m/s" if fixed is not None
+              else "turbulence_sigma_mps is dispersed too")
+        raise ValueError(f"{label}: turbulence_level draws among {', '.join(sorted(levels))}, but {by}, which fixes "
+                         "the turbulence's intensity whatever the level: disperse turbulence_sigma_mps alone, or "
+                         "fly a scenario without it (reset = [\"flows.turbulence_sigma_mps\"])")
     for key, field in (("receiver_mass_pct", "mass_scale"), ("receiver_inertia_pct", "inertia_scale"),
                        ("aero_pct", "aero_scale")):
         pct = getattr(disp, key)

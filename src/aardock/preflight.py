@@ -5,7 +5,7 @@ uses the physics and the set-up (``sim.build``)."""
 
 from __future__ import annotations
 
-from .io.scenario import Scenario
+from .io.scenario import Scenario, Timing
 
 
 def check_controllers(controllers, option: str = "controllers") -> tuple[str, ...]:
@@ -47,7 +47,8 @@ def check_hose_step(scn: Scenario) -> None:
     link tension of the hose's static shape at the tanker's speed and density in the steady
     wind; with docking and a reel also at the reel's largest tension (T_set + c v_max) and its
     shortest links ((L - take-up) / N), and the latched coupling's spring-damper on the drogue
-    node, |lambda| = w (zeta + sqrt(zeta^2 - 1)) (zeta >= 1) or w, w = sqrt(k_c / m_N). Allowed:
+    node, |lambda| = w (zeta + sqrt(zeta^2 - 1)) (zeta >= 1) or w, w = sqrt(k_c / m_N); the
+    message names which of them sets the limit. Allowed:
     |lambda| h <= ``HOSE_STEP_MARGIN`` x 2 sqrt 2 (classical RK4 on the imaginary axis)."""
     import math
 
@@ -60,27 +61,39 @@ def check_hose_step(scn: Scenario) -> None:
     _, tension = static_equilibrium(spec, scn.tanker.speed_mps, rho, G0, wind=scn.flows.steady_wind_ned_mps,
                                     return_tension=True)
     fastest = fastest_wave_rad_s(spec, float(tension.max()))
+    why = "the trailed hose's fastest wave"
     dock = scn.docking
     if dock.enabled:
         if dock.reel != "none":
+            # hose taken in: shorter links, at the reel's tension (T_set + c v_max at the most)
             reel = load_reel(dock.reel)
-            low, high = reel.tension_band()
             short = (spec.length_m - reel.take_up_max_m) / spec.n_links
-            fastest = max(fastest, fastest_wave_rad_s(spec, max(float(tension.max()), high), short))
+            reeled = fastest_wave_rad_s(spec, reel.tension_band()[1], short)
+            if reeled > fastest:
+                fastest, why = reeled, f"the wave of the hose reeled in by docking.reel {dock.reel!r}"
         p = hose_params(spec, G0)[0]
         k, c, m = p["coupling_stiffness_Npm"], p["coupling_damping_Nspm"], p["drogue_node_mass_kg"]
         if k > 0.0:
             w = math.sqrt(k / m)
             zeta = c / (2.0 * math.sqrt(k * m))
-            fastest = max(fastest, w * (zeta + math.sqrt(zeta * zeta - 1.0)) if zeta >= 1.0 else w)
+            coupled = w * (zeta + math.sqrt(zeta * zeta - 1.0)) if zeta >= 1.0 else w
+            if coupled > fastest:
+                fastest, why = coupled, "the latched coupling's spring-damper (docking)"
     t = scn.timing
     h_max = HOSE_STEP_MARGIN * RK4_IMAGINARY_LIMIT / fastest
     if t.dt_s / t.hose_substeps > h_max:
         need = math.ceil(t.dt_s / h_max - 1e-9)
+        cap = Timing.model_fields["hose_substeps"].metadata
+        most = next((m.le for m in cap if getattr(m, "le", None) is not None), need)
+        if need <= most:
+            fix = f"use hose_substeps >= {need}, a smaller dt_s or fewer n_links"
+        else:
+            fix = (f"hose_substeps cannot go above {most}: use dt_s <= {most * h_max:.4g} s with hose_substeps = "
+                   f"{most}, or fewer n_links")
         raise ValueError(
             f"timing.dt_s = {t.dt_s} s over timing.hose_substeps = {t.hose_substeps} is too long a hose step for "
-            f"hose.n_links = {spec.n_links}: the hose's fastest mode ({fastest:.0f} rad/s) needs dt_s / hose_substeps "
-            f"<= {h_max:.4g} s to stay stable; use hose_substeps >= {need}, a smaller dt_s or fewer n_links")
+            f"hose.n_links = {spec.n_links}: {why} ({fastest:.0f} rad/s) needs dt_s / hose_substeps <= "
+            f"{h_max:.4g} s to stay stable; {fix}")
 
 
 def check_flight_condition(scn: Scenario, station: bool = True) -> None:
