@@ -88,3 +88,13 @@ def test_every_shipped_scenario_passes_the_hose_step_check():
 
     for name in scenario_names():
         check_hose_step(load_scenario(name))
+
+
+def test_the_advice_names_what_sets_the_limit_and_stays_inside_the_substep_cap():
+    dock = load_scenario("case1-light-dock").with_updates(hose={"n_links": 35}, timing={"hose_substeps": 1})
+    with pytest.raises(ValueError, match=r"hose reeled in by docking.reel .* hose_substeps >= 2"):
+        check_hose_step(dock)
+    fine = load_scenario("case1-light").with_updates(hose={"n_links": 400}, timing={"dt_s": 0.1, "duration_s": 100.0},
+                                                     tanker={"speed_mps": 400.0, "altitude_m": 0.0})
+    with pytest.raises(ValueError, match=r"trailed hose's fastest wave .* cannot go above 100: use dt_s <= "):
+        check_hose_step(fine)
