@@ -89,6 +89,15 @@ def test_divergence_is_caught_with_time_state_and_reason():
     assert np.all(np.isfinite(res.column("x")[:-1]))  # what it computed so far is kept
 
 
+def test_a_run_diverged_before_the_window_was_outside_r0_over_all_of_it():
+    late = _unstable().with_updates(timing={"metrics_start_s": 39.0})
+    res = simulate(late, "flc")
+    assert res.diverged and res.divergence_time_s < 39.0
+    m = metrics_of(res)
+    assert m["R_max_m"] == math.inf and m["time_outside_R0_s"] == pytest.approx(1.0)
+    assert m["divergence_time_s"] == round(m["divergence_time_s"], 9)
+
+
 def test_cli_exits_nonzero_on_divergence_and_writes_the_partial_result(tmp_path, capsys):
     path = tmp_path / "unstable.toml"
     import tomli_w

@@ -24,8 +24,9 @@ def metrics_of(res: RunResult, t0: float | None = None, R0: float | None = None)
     With the scenario's window and R0 they come from the loop's own accumulator
     (``sim.online_metrics``), so a metrics-only run (no log) and a full-log run give identical
     numbers; another t0 or R0 recomputes them from the log. A run that diverged did not dock
-    over the rest of the window: its ``time_outside_R0_s`` counts that rest as outside, while
-    R_max and the ITAEs cover the samples it ran.
+    over the rest of the window: its ``time_outside_R0_s`` counts that rest as outside (all of
+    the window when it diverged before it began), while R_max and the ITAEs cover the samples it
+    ran (inf and nan when there were none).
     """
     scn = res.setup.scenario
     world = res.setup.world
@@ -36,8 +37,10 @@ def metrics_of(res: RunResult, t0: float | None = None, R0: float | None = None)
     out = {"controller": res.controller, "world": world_of(scn), "diverged": res.diverged,
            "reason": res.reason, "divergence_time_s": res.divergence_time_s}
     if res.rows < 2 or t_end < t0 + 2 * dt:
-        out.update(R_max_m=math.inf, time_outside_R0_s=math.nan, itae_y=math.nan,
-                   itae_z=math.nan, itae_vk=math.nan)
+        # no sample in the window: a run that diverged before it was outside R0 over all of it
+        out.update(R_max_m=math.inf, time_outside_R0_s=(max(0.0, scn.timing.duration_s - t0) if res.diverged
+                                                         else math.nan),
+                   itae_y=math.nan, itae_z=math.nan, itae_vk=math.nan)
         return out
     if t0 == world.metrics_start_s and R0 == world.r0_m:
         m = metrics_from_accumulator(res.online_metrics, dt)

@@ -400,7 +400,7 @@ def simulate(scn: Scenario, controller=None, setup: Setup | None = None,
     rows, code = int(status[0]), int(status[1])
     reason, t_div = "", None
     if code:
-        t_div = (rows - 1) * world.dt_s
+        t_div = round((rows - 1) * world.dt_s, 9)  # a whole number of steps, without the product's round-off
         reason = (f"diverged at t = {t_div:.2f} s: {DIVERGENCE_REASONS[code]} "
                   f"(state {DIVERGENCE_STATE[code]})")
     return RunResult(setup, log, co, rows, bool(code), reason, t_div, sat, spec.name, om, ds, att)
