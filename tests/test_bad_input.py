@@ -359,6 +359,8 @@ BAD_LINES = [
      ["timing.dt_s = 0.1 s", "timing.hose_substeps = 1", "hose_substeps >= 3"], 2),
     ("hose-links-too-fine", ["run", "{d}/finehose.toml", "--out", "{d}/o6"],
      ["hose.n_links = 400", "hose_substeps >= 12"], 2),
+    ("compare-a-docking-scenario", ["compare", "case1-light-dock", "--out", "{d}/o6"],
+     ["docking.enabled = true", "aardock dock case1-light-dock"], 2),
     ("missing-scenario-file", ["run", "{d}/missing.toml", "--out", "{d}/o6"], ["missing.toml", "does not exist"], 2),
     ("scenario-name-traversal", ["run", "{d}/evil.toml", "--out", "{d}/o6"], ["evil.toml", "name"], 2),
     ("binary-run-file", ["plot", "{d}/junk.nc"], ["junk.nc", "not a readable netCDF"], 2),

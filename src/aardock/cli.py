@@ -289,6 +289,10 @@ def cmd_compare(args) -> int:
 
     _check_out(args.out)
     scn, _ = _scenario(args)
+    if scn.docking.enabled:
+        raise ValueError(f"compare: {scn.name} has docking.enabled = true, but compare flies the paper's tracking "
+                         f"comparison: fly the docking event with aardock dock {args.scenario} --controller NAME, "
+                         f"or a campaign with --controllers")
     kinds = check_controllers(args.controllers, "--controllers")
     from .analysis.plots import comparison_figures, figure_names
     from .analysis.report import summary_table

@@ -70,7 +70,8 @@ def known_gaps(scn, metrics: dict | None = None) -> list[str]:
     metrics = metrics or {}
     lines = []
     ratios = []
-    for k in ("bhosm", "flc"):
+    same_window = (scn.timing.metrics_start_s, scn.timing.duration_s) == (30.0, 100.0)
+    for k in ("bhosm", "flc") if same_window else ():  # the paper's ITAEs are over 30-100 s
         ours, theirs = (metrics.get(k) or {}).get("itae_vk"), paper.get(k, {}).get("itae_vk")
         if ours is not None and theirs and math.isfinite(ours):
             ratios.append(f"{k.upper()} {ours / theirs:.0f}x")
