@@ -158,6 +158,14 @@ def test_an_offset_approach_is_a_miss(tmp_path, capsys):
     assert len(o["figures"]) == 3
 
 
+def test_a_run_that_ends_before_its_attempt_is_done_is_unfinished_not_aborted(tmp_path, capsys):
+    rc, o, _ = _dock(capsys, ["case1-light-dock", "--controller", "bhosm", "--duration-s", "34",
+                              "--out", str(tmp_path / "o")])
+    assert rc == 0
+    assert o["outcome"] == "unfinished" and o["aborts"] == 0 and o["contacts"] == 0
+    assert [a["outcome"] for a in o["attempts"]] == ["unfinished"]
+
+
 @pytest.mark.parametrize("argv, words", [
     (["--attempts", "0"], ["--attempts", "1", "10"]),
     (["--attempts", "11"], ["--attempts", "10"]),

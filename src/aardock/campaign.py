@@ -984,6 +984,8 @@ def summarize_dock(df: pd.DataFrame, runs: int | None = None, controllers=None) 
     miss of every contact and of the first contact (median, p95); attempts used, time to
     capture, peak hose tension and largest hose slack; outcomes; divergences, failures and runs
     not done yet apart."""
+    from .docking.outcome import RUN_OUTCOMES
+
     sel, _ = select_runs(df, runs, controllers) if len(df) else (df, None)
     kinds = list(controllers) if controllers else (sorted(set(sel["controller"])) if len(sel) else [])
     misses = contact_misses(sel)
@@ -1006,7 +1008,7 @@ def summarize_dock(df: pd.DataFrame, runs: int | None = None, controllers=None) 
             "first_attempt_captures": s1, "capture_rate_first_attempt": s1 / n if n else math.nan,
             "capture_rate_first_attempt_wilson95": list(wilson_interval(s1, n)),
             "outcomes": {o: int((ev["outcome"] == o).sum()) if n else 0
-                         for o in ("captured", "missed", "aborted", "diverged")},
+                         for o in RUN_OUTCOMES},
             "contacts": int(len(mk)),
             "miss_median_m": _stat(mk["miss_m"]), "miss_p95_m": _stat(mk["miss_m"], 95),
             "first_miss_median_m": _stat(m1["miss_m"]), "first_miss_p95_m": _stat(m1["miss_m"], 95),

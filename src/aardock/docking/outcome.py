@@ -6,8 +6,10 @@ Outcome of the run (``docking_outcome(res)["outcome"]``)::
     captured   some attempt went through the coupling plane within the capture radius
     diverged   no capture, and the simulation left its envelope
     missed     no capture, at least one contact (a rim strike or a miss beyond the canopy)
-    aborted    no contact at all: every attempt broke away before the plane (the y-z error
-               grew beyond docking.abort_radius_m), or none could start or finish in the run
+    aborted    no contact at all, and an attempt broke away before the plane (the y-z error
+               grew beyond docking.abort_radius_m)
+    unfinished no contact and no breakaway: the run ended before an attempt started or while
+               one was closing (a run too short for the procedure)
 
 ``outcome == "captured"`` exactly when some attempt's outcome is ``captured``; a run that
 diverges after its capture is ``captured`` with ``diverged`` true. Each attempt's outcome is
@@ -25,7 +27,7 @@ import math
 from .contact import OUT_ABORTED, OUT_CAPTURED, OUT_MISSED, OUT_RIM, OUTCOME_NAMES
 from .spec import ATP56_MAX_CLOSURE_MPS, MAX_ATTEMPTS
 
-RUN_OUTCOMES = ("captured", "missed", "aborted", "diverged")
+RUN_OUTCOMES = ("captured", "missed", "aborted", "unfinished", "diverged")
 ATTEMPT_KEYS = ("attempt", "outcome", "t_start_s", "t_contact_s", "miss_m", "miss_y_m", "miss_z_m",
                 "closure_mps", "angle_deg", "yz_error_m")
 _CONTACT = (OUT_CAPTURED, OUT_RIM, OUT_MISSED)
@@ -104,8 +106,10 @@ def docking_outcome(res) -> dict:
         outcome = "diverged"
     elif any(c in (OUT_RIM, OUT_MISSED) for c in codes):
         outcome = "missed"
-    else:
+    elif any(c == OUT_ABORTED for c in codes):
         outcome = "aborted"
+    else:
+        outcome = "unfinished"
     captured = first_capture is not None
     t_cap = _num(d["t_capture"]) if captured else None
     t0 = att[0]["t_start_s"] if att else None
