@@ -297,6 +297,7 @@ def files(tmp_path_factory):
     (d / "navrate.toml").write_text('base = "case1-light"\n[controller.gains]\ndrogue_rate = "navigation"\n')
     (d / "longstep.toml").write_text('base = "case2-moderate"\n[timing]\ndt_s = 0.1\n')
     (d / "finehose.toml").write_text('base = "case2-moderate"\n[hose]\nn_links = 400\n')
+    (d / "slow.toml").write_text('base = "case1-light"\n[tanker]\naltitude_m = 12000\nspeed_mps = 100\n')
     return d
 
 
@@ -359,6 +360,9 @@ BAD_LINES = [
      ["timing.dt_s = 0.1 s", "timing.hose_substeps = 1", "hose_substeps >= 3"], 2),
     ("hose-links-too-fine", ["run", "{d}/finehose.toml", "--out", "{d}/o6"],
      ["hose.n_links = 400", "hose_substeps >= 12"], 2),
+    # trims, but at an angle of attack beyond the cascade's limit: it diverged within seconds
+    ("trim-beyond-alpha-limit", ["run", "{d}/slow.toml", "--out", "{d}/o6"],
+     ["tanker.altitude_m = 12000.0 m", "alpha = 15.98 deg", "controller.gains.alpha_max_deg = 15"], 2),
     ("compare-a-docking-scenario", ["compare", "case1-light-dock", "--out", "{d}/o6"],
      ["docking.enabled = true", "aardock dock case1-light-dock"], 2),
     ("missing-scenario-file", ["run", "{d}/missing.toml", "--out", "{d}/o6"], ["missing.toml", "does not exist"], 2),

@@ -5,6 +5,8 @@ uses the physics and the set-up (``sim.build``)."""
 
 from __future__ import annotations
 
+import math
+
 from .io.scenario import Scenario, Timing
 
 
@@ -50,8 +52,6 @@ def check_hose_step(scn: Scenario) -> None:
     node, |lambda| = w (zeta + sqrt(zeta^2 - 1)) (zeta >= 1) or w, w = sqrt(k_c / m_N); the
     message names which of them sets the limit. Allowed:
     |lambda| h <= ``HOSE_STEP_MARGIN`` x 2 sqrt 2 (classical RK4 on the imaginary axis)."""
-    import math
-
     from .hose.lumped import RK4_IMAGINARY_LIMIT, fastest_wave_rad_s, hose_params, load_hose, static_equilibrium
     from .hose.reel import load_reel
     from .receiver.atmosphere import G0, density
@@ -99,7 +99,7 @@ def check_hose_step(scn: Scenario) -> None:
 def check_flight_condition(scn: Scenario, station: bool = True) -> None:
     """Raise ValueError (one line) naming tanker.altitude_m and tanker.speed_mps when the receiver
     cannot trim there: level flight in the steady wind, with the truth plant (``dispersion``)
-    as a run trims it; with station, also in the wind at its pre-contact station (the tanker's
+    as a run trims it, at an angle of attack within controller.gains.alpha_max_deg; with station, also in the wind at its pre-contact station (the tanker's
     wake, whose strength grows with tanker.mass_kg and falls with speed and density), by the
     set-up a run makes, without the hose settling (a few tens of ms). First the hose step
     (``check_hose_step``). Used by ``scenario check`` and by every command before it runs."""
@@ -111,13 +111,19 @@ def check_flight_condition(scn: Scenario, station: bool = True) -> None:
     where = (f"tanker.altitude_m = {scn.tanker.altitude_m} m and tanker.speed_mps = {scn.tanker.speed_mps} m/s")
     data = load_aircraft(scn.receiver.aircraft)
     try:
-        trim_level(scn.receiver.aircraft, scn.tanker.altitude_m, scn.tanker.speed_mps,
-                   wind_ned_mps=scn.flows.steady_wind_ned_mps,
-                   density_model=1 if scn.receiver.density_model == "exponential" else 0,
-                   ac=scenario_truth_params(scn, data), ac_data=data)
+        trim = trim_level(scn.receiver.aircraft, scn.tanker.altitude_m, scn.tanker.speed_mps,
+                          wind_ned_mps=scn.flows.steady_wind_ned_mps,
+                          density_model=1 if scn.receiver.density_model == "exponential" else 0,
+                          ac=scenario_truth_params(scn, data), ac_data=data)
     except TrimError as exc:
         raise ValueError(f"{where} are outside the receiver's envelope: no level trim exists there "
                          f"({str(exc).splitlines()[0]})") from None
+    alpha_max = scn.controller.gains.alpha_max_deg
+    if math.degrees(trim.alpha_rad) > alpha_max:
+        # the cascade clamps its angle-of-attack command there: it cannot hold level flight
+        raise ValueError(f"{where} are outside the receiver's envelope: it trims at alpha = "
+                         f"{math.degrees(trim.alpha_rad):.2f} deg there, above controller.gains.alpha_max_deg = "
+                         f"{alpha_max:g} deg (the angle-of-attack limit); fly faster or lower")
     if not station:
         return
     from .sim import build
