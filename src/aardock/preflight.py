@@ -99,10 +99,11 @@ def check_hose_step(scn: Scenario) -> None:
 def check_flight_condition(scn: Scenario, station: bool = True) -> None:
     """Raise ValueError (one line) naming tanker.altitude_m and tanker.speed_mps when the receiver
     cannot trim there: level flight in the steady wind, with the truth plant (``dispersion``)
-    as a run trims it, at an angle of attack within controller.gains.alpha_max_deg; with station, also in the wind at its pre-contact station (the tanker's
-    wake, whose strength grows with tanker.mass_kg and falls with speed and density), by the
-    set-up a run makes, without the hose settling (a few tens of ms). First the hose step
-    (``check_hose_step``). Used by ``scenario check`` and by every command before it runs."""
+    as a run trims it, at an angle of attack within controller.gains.alpha_max_deg; with
+    station, also in the wind at its pre-contact station (the tanker's wake, whose strength
+    grows with tanker.mass_kg and falls with speed and density), by the set-up a run makes,
+    without the hose settling (a few tens of ms). First the hose step (``check_hose_step``).
+    Used by ``scenario check`` and by every command before it runs."""
     from .receiver.aircraft import load_aircraft, scenario_truth_params
     from .receiver.trim import TrimError, trim_level
 
