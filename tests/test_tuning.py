@@ -148,6 +148,12 @@ def test_an_unwritable_out_folder_is_refused_before_any_run():
         tune(_short(), "flc", budget=2, train_runs=1, workers=1, progress=False, out="/proc/aardock-x.toml")
 
 
+def test_the_out_files_folder_is_made_as_run_makes_its_out(tmp_path):
+    out = tmp_path / "new" / "deeper" / "t.toml"
+    tune(_short(), "flc", budget=1, train_runs=1, workers=1, progress=False, out=out)
+    assert out.is_file()
+
+
 def test_unknown_controller_is_named():
     with pytest.raises(ValueError, match="unknown controller 'nope'"):
         tune(_short(), "nope", budget=2, progress=False)

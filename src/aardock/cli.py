@@ -46,7 +46,8 @@ def cmd_trim(args) -> int:
         tr = trim_level(args.aircraft, args.altitude_m, args.speed_mps, wind_ned_mps=wind,
                         density_model=1 if args.density == "exponential" else 0)
     except TrimError as exc:
-        _print({"error": str(exc), "residual": exc.residual}, args.json,
+        where = f"--altitude-m {args.altitude_m:g} and --speed-mps {args.speed_mps:g}: "
+        _print({"error": where + str(exc), "residual": exc.residual}, args.json,
                lambda o: print(f"error: {o['error']}", file=sys.stderr))
         return 2
     rep = tr.as_report()
@@ -451,6 +452,9 @@ def cmd_dock(args) -> int:
 def cmd_tune(args) -> int:
     from .tuning import tune
 
+    if args.validate_runs > 0 and args.validate_top > args.budget:
+        raise ValueError(f"--validate-top {args.validate_top} must be <= --budget {args.budget}: it is the number "
+                         "of best training trials flown again on the validation runs")
     out = tune(args.scenario, args.controller, args.budget, train_runs=args.train_seeds,
                train_seed=args.train_seed, workers=args.workers, sampler_seed=args.sampler_seed,
                out=args.out, progress=not args.quiet, command=args.command_line,
@@ -664,10 +668,10 @@ def build_parser() -> argparse.ArgumentParser:
               "aardock trim --wind-ned-mps 0,5,0 --density exponential"])
     t.add_argument("--aircraft", default="learjet24", help="aircraft data name (default: learjet24), e.g. "
                    "--aircraft learjet24")
-    t.add_argument("--altitude-m", type=float, default=7010.0, help="altitude in m (default: 7010), e.g. "
-                   "--altitude-m 5000")
-    t.add_argument("--speed-mps", type=float, default=200.0, help="ground speed in m/s (default: 200), e.g. "
-                   "--speed-mps 180")
+    t.add_argument("--altitude-m", type=_float_type(0.0, 20000.0, lo_open=False), default=7010.0,
+                   help="altitude in m, 0 to 20000 (default: 7010), e.g. --altitude-m 5000")
+    t.add_argument("--speed-mps", type=_float_type(0.0, 400.0), default=200.0,
+                   help="ground speed in m/s, above 0 and up to 400 (default: 200), e.g. --speed-mps 180")
     t.add_argument("--wind-ned-mps", default="0,0,0", help="constant wind north,east,down in m/s "
                    "(default: 0,0,0), e.g. --wind-ned-mps 0,5,0")
     t.add_argument("--density", choices=["isa", "exponential"], default="isa",
@@ -923,13 +927,27 @@ def error_line(exc: BaseException) -> str:
     return text if len(text) <= 2000 else text[:1997] + "..."
 
 
+def _command_parser(parser: argparse.ArgumentParser, args) -> argparse.ArgumentParser:
+    """The innermost (sub)command parser that args were parsed by (aardock scenario check)."""
+    found = parser
+    for dest in ("command", "action"):
+        subs = [a for a in found._actions if isinstance(a, argparse._SubParsersAction)]
+        name = getattr(args, dest, None)
+        if not subs or name not in subs[0].choices:
+            break
+        found = subs[0].choices[name]
+    return found
+
+
 def main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     cut = argv.index("--") if "--" in argv else len(argv)
     debug = "--debug" in argv[:cut]
     argv = [a for i, a in enumerate(argv) if not (i < cut and a == "--debug")]
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, extra = parser.parse_known_args(argv)
+    if extra:  # named by the command's own parser (aardock run), not the top-level one
+        _command_parser(parser, args).error(f"unrecognized arguments: {' '.join(extra)}")
     args.command_line = shlex.join(["aardock", *argv])
     try:
         return args.func(args)

@@ -342,6 +342,9 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
                             ("validate_top", validate_top, 1, MAX_VALIDATE_TOP)):
         if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
             raise ValueError(f"{name} = {v!r} must be an integer in [{lo}, {hi}]")
+    if validate_runs > 0 and validate_top > budget:
+        raise ValueError(f"validate_top = {validate_top} must be <= budget = {budget}: it is the number of "
+                         "best training trials flown again on the validation runs")
     (controller,) = check_controllers([controller], "--controller")
     base = load_scenario(scenario) if isinstance(scenario, (str, Path)) else scenario
     if out is not None:
@@ -350,17 +353,18 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
             raise ValueError(f"--out {str(out)!r} must name a .toml scenario file")
         if out.exists():
             raise ValueError(f"--out {str(out)!r} exists; remove it or choose another name")
+        if not out.parent.exists():  # made, as run --out makes its folder
+            from .io.paths import output_dir
+
+            output_dir(out.parent, "--out")
         if not out.parent.is_dir():
-            raise ValueError(f"--out {str(out)!r}: folder {str(out.parent)!r} does not exist")
+            raise ValueError(f"--out {str(out)!r}: {str(out.parent)!r} is not a folder")
         try:  # writable: found now, not after the whole budget has been flown
             with tempfile.NamedTemporaryFile(dir=out.parent, prefix=".aardock-write-check-"):
                 pass
         except OSError as exc:
             raise ValueError(f"--out {str(out)!r}: cannot write into folder {str(out.parent)!r} "
                              f"({exc.strerror or exc})") from None
-    if validate_runs > 0 and validate_top > budget:
-        raise ValueError(f"validate_top = {validate_top} must be <= budget = {budget}: it is the number of "
-                         "best training trials flown again on the validation runs")
     check_flight_condition(base)
     extra = _check_training_scenarios(base, also_train_on)
     for scn in extra:
