@@ -94,9 +94,13 @@ def _open_run(path):
     p = Path(path)
     if not p.is_file():
         raise ValueError(f"run file {path} does not exist")
+    import warnings
+
     try:
-        with xr.open_dataset(p, engine="h5netcdf") as ds:
-            ds = ds.load()
+        with warnings.catch_warnings():  # a foreign file's reader warnings: the one-line error says it all
+            warnings.simplefilter("ignore")
+            with xr.open_dataset(p, engine="h5netcdf") as ds:
+                ds = ds.load()
     except Exception as exc:  # any reader failure: not a netCDF file we can read
         raise ValueError(f"{path} is not a readable netCDF run file ({_first_line(exc)})") from None
     missing = [a for a in ("scenario_json", "controller") if a not in ds.attrs]
@@ -106,16 +110,20 @@ def _open_run(path):
 
 
 def _stored_scenario(ds, path):
-    """The fully resolved scenario stored in a run file."""
-    from pydantic import ValidationError
+    """The fully resolved scenario stored in a run file (errors name its fields, on one line)."""
+    import json
 
-    from .io.scenario import Scenario
+    from .io.scenario import validate_scenario
 
     try:
-        return Scenario.model_validate_json(ds.attrs["scenario_json"])
-    except (ValidationError, ValueError) as exc:
-        msg = " ".join(line.strip() for line in str(exc).splitlines()[:3])
-        raise ValueError(f"{path}: its stored scenario is not valid here: {msg}") from None
+        raw = json.loads(ds.attrs["scenario_json"])
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{path}: its stored scenario is not JSON ({_first_line(exc)})") from None
+    try:
+        return validate_scenario(raw, "its stored scenario")
+    except ValueError as exc:
+        lines = [line.strip() for line in str(exc).splitlines()]
+        raise ValueError(f"{path}: {lines[0]} {'; '.join(lines[1:])}".rstrip()) from None
 
 
 def _load_any(name):
