@@ -1,6 +1,7 @@
 """Campaigns: worker-count independence, resume, divergence rows, Wilson interval, bad input."""
 
 import math
+import os
 
 import pandas as pd
 import pytest
@@ -405,3 +406,28 @@ def test_a_dispersion_out_of_range_is_named_with_its_whole_allowed_range(tmp_pat
     with pytest.raises(ValueError) as info:
         load_dispersions(f)
     assert str(info.value).splitlines()[1:] == ["  receiver_mass_pct: must be >= 0 and <= 50, got 60.0"]
+
+
+@pytest.mark.skipif(os.name != "posix", reason="process groups and SIGINT are POSIX")
+def test_ctrl_c_on_a_local_campaign_prints_one_line_and_keeps_the_finished_runs(tmp_path):
+    # a terminal's Ctrl-C reaches the whole process group: the workers as well as the command
+    import signal
+    import subprocess
+    import sys
+
+    scn = tmp_path / "short.toml"
+    scn.write_text('base = "case1-light"\n[timing]\nduration_s = 6.0\ntrack_start_s = 3.0\nmetrics_start_s = 3.0\n')
+    cmd = [sys.executable, "-m", "aardock.cli", "campaign", str(scn), "--runs", "2000", "--batch", "2",
+           "--workers", "2", "--out", str(tmp_path / "c")]
+    p = subprocess.Popen(cmd, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True, start_new_session=True)
+    lines = []
+    for line in p.stderr:  # the first progress line: the workers are running
+        lines.append(line)
+        if "runs done" in line:
+            break
+    os.killpg(p.pid, signal.SIGINT)
+    lines += p.stderr.readlines()
+    assert p.wait(timeout=120) == 130
+    err = "".join(lines)
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
+    assert err.strip().splitlines()[-1].startswith("error: interrupted: the finished runs are kept")

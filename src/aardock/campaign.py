@@ -53,6 +53,7 @@ fly the same turbulence whatever level its table row names.
 from __future__ import annotations
 
 import json
+import logging
 import math
 import os
 import re
@@ -672,11 +673,27 @@ def connect_scheduler(address: str, timeout_s: float):
 def _client(workers: int, scheduler: str | None, timeout_s: float):
     if scheduler:
         return connect_scheduler(scheduler, timeout_s), None
+    import signal
+    import warnings
+
     from dask.distributed import Client, LocalCluster
 
-    # no dashboard: a campaign never shows it, and its web server costs start-up time and CPU
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=40)
+    # The worker processes start with Ctrl-C ignored (an ignored signal stays ignored in a child
+    # process, and Python then installs no KeyboardInterrupt handler): a terminal's Ctrl-C reaches
+    # the whole process group, and each worker printed its traceback; this process still gets it,
+    # stops the campaign, keeps the finished runs and closes the cluster, which ends the workers.
+    main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    try:
+        # no dashboard: a campaign never shows it, and its web server costs start-up time and CPU;
+        # the scheduler's own HTTP server warns when another cluster holds its port, and moves
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message="Port .* is already in use")
+            cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                                   dashboard_address=None, silence_logs=40)
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, previous)
     try:
         return Client(cluster), cluster
     except BaseException:
@@ -784,7 +801,8 @@ def _fly(base, disp, todo, controllers, workers, scheduler, scheduler_timeout_s,
     The thread is a daemon, so an interrupt or a cluster that fails to start is not held up by a
     warm-up still compiling."""
     n_failed = 0
-    client = cluster = None
+    client = cluster = quiet = None
+    level = 0
     box: dict = {}
 
     def warm():
@@ -821,11 +839,20 @@ def _fly(base, disp, todo, controllers, workers, scheduler, scheduler_timeout_s,
             n_done += len(rows)
             n_failed += sum(r["status"] == "failed" for r in rows)
             bar.update(n_done, n_failed)
+    except KeyboardInterrupt:
+        # stopping mid-flight: the scheduler logs the comms it loses as they close (CRITICAL, with
+        # tracebacks); the interrupt is reported on one line by the caller
+        quiet = logging.getLogger("distributed")
+        level = quiet.level
+        quiet.setLevel(logging.CRITICAL + 1)
+        raise
     finally:
         if client is not None:
             client.close()
         if cluster is not None:
             cluster.close()
+        if quiet is not None:
+            quiet.setLevel(level)
 
 
 def run_campaign(scenario: str | Scenario, runs: int, controllers=("bhosm", "flc"), workers: int = 2,
