@@ -170,20 +170,3 @@ def test_boundary_layer_observer_is_linear_with_the_chosen_bandwidth():
         x[0] += dt * F
         plain.append(fh[0] - F)
     assert np.count_nonzero(np.diff(np.sign(plain[1500:]))) > 100
-
-
-def test_the_observer_with_its_roots_given_gives_the_same_bits():
-    # cascade.observer_update takes the square roots once per step and runs hosmo_step_roots
-    from aardock.control.hosmo import hosmo_step_bl, hosmo_step_roots
-
-    rng = np.random.default_rng(3)
-    n = 11
-    g = rng.uniform(0.0, 50.0, n)
-    phi = np.where(rng.random(n) < 0.5, 0.0, rng.uniform(0.0, 0.5, n))
-    a1, b1 = rng.normal(size=n), rng.normal(size=n)
-    a2, b2 = a1.copy(), b1.copy()
-    for _ in range(500):
-        x, bu = rng.normal(size=n), rng.normal(size=n)
-        hosmo_step_bl(a1, b1, x, bu, g, phi, 0.002)
-        hosmo_step_roots(a2, b2, x, bu, g, np.sqrt(g), phi, np.sqrt(phi), 0.002)
-    assert np.array_equal(a1, a2) and np.array_equal(b1, b2)

@@ -44,7 +44,7 @@ from ..receiver.affine import loop_matrices, lumped_disturbances, virtual_input,
 from ..receiver.flightpath import FLIGHT_STATE
 from ..records import Field, dtype_of
 from ..sensing.measurement import measured_flight_state
-from .hosmo import hosmo_step_roots
+from .hosmo import hosmo_step_bl
 from .linalg3 import solve3
 from .td import td_step
 
@@ -123,8 +123,6 @@ CASCADE_STATE_FIELDS = (
     Field("dX3c", (3,), "rad/s", "attitude command rates"),
     Field("nu3_rate", (3,), "rad/s2", "dnu3/dt used by the rate loop"),
     Field("xi", (N_LOOP,), "loop", "interpolated measurement (observer substeps)"),
-    Field("root_gamma", (N_LOOP,), "", "sqrt of the HOSMO gains, once per step"),
-    Field("root_phi", (N_LOOP,), "", "sqrt of the HOSMO boundary layers, once per step"),
     Field("bui", (N_LOOP,), "loop/s", "interpolated B u"),
     Field("racc", (2,), "", "TD speed factors of the reference chain"),
     Field("yz_target", (2,), "m", "CG y-z command used this step"),
@@ -311,16 +309,13 @@ def observer_update(p, s, u_applied, rho, ac):
         nsub = p.observer_substeps
         for i in range(N_LOOP):
             s.fprev[i] = s.fhat[i]
-            s.root_gamma[i] = math.sqrt(p.Gamma[i])
-            s.root_phi[i] = math.sqrt(p.observer_phi[i])
         for j in range(nsub):
             f0 = j / nsub
             f1 = (j + 0.5) / nsub
             for i in range(N_LOOP):
                 s.xi[i] = s.xprev[i] + (X[i] - s.xprev[i]) * f0
                 s.bui[i] = s.buprev[i] + (bu[i] - s.buprev[i]) * f1
-            hosmo_step_roots(s.xhat, s.fhat, s.xi, s.bui, p.Gamma, s.root_gamma, p.observer_phi,
-                             s.root_phi, p.dt_s / nsub)
+            hosmo_step_bl(s.xhat, s.fhat, s.xi, s.bui, p.Gamma, p.observer_phi, p.dt_s / nsub)
     for i in range(N_LOOP):
         s.xprev[i] = X[i]
         s.buprev[i] = bu[i]

@@ -60,28 +60,14 @@ def hosmo_step_bl(xhat, fhat, x, bu, gamma, phi, dt):
     chattering of 1.1 Gamma dt per step (Slotine's boundary layer applied to the observer).
     """
     for i in range(xhat.shape[0]):
-        xhat[i], fhat[i] = _bl_channel(xhat[i], fhat[i], x[i], bu[i], gamma[i], math.sqrt(gamma[i]),
-                                       phi[i], math.sqrt(phi[i]), dt)
-
-
-@kernel
-def hosmo_step_roots(xhat, fhat, x, bu, gamma, root_gamma, phi, root_phi, dt):
-    """``hosmo_step_bl`` with root_gamma = sqrt(gamma) and root_phi = sqrt(phi) given: the same
-    bits, with the square roots taken once per controller step instead of at every substep
-    (``cascade.observer_update``)."""
-    for i in range(xhat.shape[0]):
-        xhat[i], fhat[i] = _bl_channel(xhat[i], fhat[i], x[i], bu[i], gamma[i], root_gamma[i],
-                                       phi[i], root_phi[i], dt)
-
-
-@kernel
-def _bl_channel(xhat, fhat, x, bu, g, root_g, p, root_p, dt):
-    """One channel of ``hosmo_step_bl``: (xhat, fhat) after dt, root_g = sqrt(g), root_p = sqrt(p)."""
-    e = x - xhat
-    if p > 0.0 and abs(e) < p:
-        s1 = e / root_p
-        s0 = e / p
-    else:
-        s1 = sig(e, 0.5)
-        s0 = sgn(e)
-    return xhat + dt * (bu + 1.5 * root_g * s1 + fhat), fhat + dt * 1.1 * g * s0
+        e = x[i] - xhat[i]
+        g = gamma[i]
+        p = phi[i]
+        if p > 0.0 and abs(e) < p:
+            s1 = e / math.sqrt(p)
+            s0 = e / p
+        else:
+            s1 = sig(e, 0.5)
+            s0 = sgn(e)
+        xhat[i] += dt * (bu[i] + 1.5 * math.sqrt(g) * s1 + fhat[i])
+        fhat[i] += dt * 1.1 * g * s0
