@@ -255,14 +255,22 @@ def _thomas_in_work(work, n, out_block):
     a = work[W_TRI_A]
     b = work[W_TRI_B]
     x = work[out_block]
-    b[0, 1] = a[0, 2] / a[0, 1]
-    x[0, col] = b[0, 0] / a[0, 1]
+    # the recurrences carry c'_(i-1) and x_(i-1) in locals: the same values, without a store and
+    # reload through the scratch (views of one array, which the compiler must assume overlap)
+    c_prev = a[0, 2] / a[0, 1]
+    x_prev = b[0, 0] / a[0, 1]
+    b[0, 1] = c_prev
+    x[0, col] = x_prev
     for i in range(1, n):
-        m = a[i, 1] - a[i, 0] * b[i - 1, 1]
-        b[i, 1] = a[i, 2] / m
-        x[i, col] = (b[i, 0] - a[i, 0] * x[i - 1, col]) / m
+        s = a[i, 0]
+        m = a[i, 1] - s * c_prev
+        c_prev = a[i, 2] / m
+        x_prev = (b[i, 0] - s * x_prev) / m
+        b[i, 1] = c_prev
+        x[i, col] = x_prev
     for i in range(n - 2, -1, -1):
-        x[i, col] -= b[i, 1] * x[i + 1, col]
+        x_prev = x[i, col] - b[i, 1] * x_prev
+        x[i, col] = x_prev
 
 
 @kernel
