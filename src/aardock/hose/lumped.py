@@ -301,14 +301,10 @@ def _hose_accel_core(pos, vel, pod_acc, wind_nodes, rho, ext_force, params, work
     lrate = ldot * ldot
     w_node = g / inv_m
 
-    # weight, then per-link air forces split half to each end node
-    for j in range(n):
-        force[j, 0] = 0.0
-        force[j, 1] = 0.0
-        force[j, 2] = w_node
-    force[n, 0] = 0.0
-    force[n, 1] = 0.0
-    force[n, 2] = g / inv_md
+    # weight, then per-link air forces split half to each end node; node j-1's sum so far (its
+    # weight plus half of link j-1's force) is carried in locals, and written once complete
+    ax, ay, az = 0.0, 0.0, w_node  # node 0
+    w_drogue = g / inv_md
     for j in range(1, n + 1):
         dx = pos[j, 0] - pos[j - 1, 0]
         dy = pos[j, 1] - pos[j - 1, 1]
@@ -322,12 +318,14 @@ def _hose_accel_core(pos, vel, pod_acc, wind_nodes, rho, ext_force, params, work
         vz = 0.5 * (vel[j, 2] + vel[j - 1, 2] - wind_nodes[j, 2] - wind_nodes[j - 1, 2])
         fx, fy, fz = link_air_force(dx / dl, dy / dl, dz / dl, vx, vy, vz, rho, radius, link,
                                     cd, cf)
-        force[j - 1, 0] += 0.5 * fx
-        force[j - 1, 1] += 0.5 * fy
-        force[j - 1, 2] += 0.5 * fz
-        force[j, 0] += 0.5 * fx
-        force[j, 1] += 0.5 * fy
-        force[j, 2] += 0.5 * fz
+        hx, hy, hz = 0.5 * fx, 0.5 * fy, 0.5 * fz
+        force[j - 1, 0] = ax + hx
+        force[j - 1, 1] = ay + hy
+        force[j - 1, 2] = az + hz
+        ax, ay, az = 0.0 + hx, 0.0 + hy, (w_node if j < n else w_drogue) + hz
+    force[n, 0] = ax
+    force[n, 1] = ay
+    force[n, 2] = az
     vx = vel[n, 0] - wind_nodes[n, 0]
     vy = vel[n, 1] - wind_nodes[n, 1]
     vz = vel[n, 2] - wind_nodes[n, 2]
@@ -385,12 +383,12 @@ def _hose_accel_core(pos, vel, pod_acc, wind_nodes, rho, ext_force, params, work
 
     for k in range(3):
         acc_out[0, k] = pod_acc[k]
+    t_in = sys_b[0, 2] * inv_link  # T_j / l, carried from row to row
     for j in range(1, n):
-        t_in = sys_b[j - 1, 2] * inv_link
         t_out = sys_b[j, 2] * inv_link
         for k in range(3):
             acc_out[j, k] = inv_m * (force[j, k] - t_in * dvec[j, k] + t_out * dvec[j + 1, k])
-    t_in = sys_b[n - 1, 2] * inv_link
+        t_in = t_out
     for k in range(3):
         acc_out[n, k] = inv_md * (force[n, k] - t_in * dvec[n, k])
     return lddot
