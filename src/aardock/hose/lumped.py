@@ -409,22 +409,31 @@ def hose_project_ext(pos, vel, link, ldot):
     """``hose_project`` for links of length l changing at ldot [m/s] (reel): the relative
     velocity along each link is set to ldot, v_j <- v_j - ((v_j - v_{j-1}).u_j - ldot) u_j."""
     n = pos.shape[0] - 1
+    # node j-1's projected position and velocity are carried in locals to node j
+    px, py, pz = pos[0, 0], pos[0, 1], pos[0, 2]
+    qx, qy, qz = vel[0, 0], vel[0, 1], vel[0, 2]
     for j in range(1, n + 1):
-        dx = pos[j, 0] - pos[j - 1, 0]
-        dy = pos[j, 1] - pos[j - 1, 1]
-        dz = pos[j, 2] - pos[j - 1, 2]
+        dx = pos[j, 0] - px
+        dy = pos[j, 1] - py
+        dz = pos[j, 2] - pz
         s = link / math.sqrt(dx * dx + dy * dy + dz * dz)
-        pos[j, 0] = pos[j - 1, 0] + s * dx
-        pos[j, 1] = pos[j - 1, 1] + s * dy
-        pos[j, 2] = pos[j - 1, 2] + s * dz
+        px = px + s * dx
+        py = py + s * dy
+        pz = pz + s * dz
+        pos[j, 0] = px
+        pos[j, 1] = py
+        pos[j, 2] = pz
         ux = s * dx / link
         uy = s * dy / link
         uz = s * dz / link
-        w = ((vel[j, 0] - vel[j - 1, 0]) * ux + (vel[j, 1] - vel[j - 1, 1]) * uy
-             + (vel[j, 2] - vel[j - 1, 2]) * uz) - ldot
-        vel[j, 0] -= w * ux
-        vel[j, 1] -= w * uy
-        vel[j, 2] -= w * uz
+        vx, vy, vz = vel[j, 0], vel[j, 1], vel[j, 2]
+        w = ((vx - qx) * ux + (vy - qy) * uy + (vz - qz) * uz) - ldot
+        qx = vx - w * ux
+        qy = vy - w * uy
+        qz = vz - w * uz
+        vel[j, 0] = qx
+        vel[j, 1] = qy
+        vel[j, 2] = qz
 
 
 @kernel
