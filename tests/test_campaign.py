@@ -419,12 +419,16 @@ def test_ctrl_c_on_a_local_campaign_prints_one_line_and_keeps_the_finished_runs(
     scn.write_text('base = "case1-light"\n[timing]\nduration_s = 6.0\ntrack_start_s = 3.0\nmetrics_start_s = 3.0\n')
     cmd = [sys.executable, "-m", "aardock.cli", "campaign", str(scn), "--runs", "2000", "--batch", "2",
            "--workers", "2", "--out", str(tmp_path / "c")]
-    p = subprocess.Popen(cmd, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True, start_new_session=True)
+    # a command started in the background by a non-interactive shell (as a CI runner may start
+    # pytest) inherits SIGINT ignored; a terminal's command has the default, so the child gets it
+    p = subprocess.Popen(cmd, stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True, start_new_session=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     lines = []
     for line in p.stderr:  # the first progress line: the workers are running
         lines.append(line)
         if "runs done" in line:
             break
+    assert p.poll() is None, "".join(lines)  # still running when interrupted (it flies 2000 runs)
     os.killpg(p.pid, signal.SIGINT)
     lines += p.stderr.readlines()
     assert p.wait(timeout=120) == 130

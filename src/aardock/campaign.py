@@ -792,6 +792,48 @@ def balanced_batches(jobs: list, batch: int, slots: int) -> list[list]:
     return out
 
 
+class _QuietOnInterrupt:
+    """While a campaign flies, Ctrl-C first silences Dask's and Tornado's loggers, then raises
+    KeyboardInterrupt (the caller reports it on one line).
+
+    Stopping mid-flight, the scheduler logs the comms it loses as they close (CRITICAL, with
+    tracebacks), and distributed's ``sync`` may schedule a cancel callback that fails in the event
+    loop's thread (a NameError logged by ``tornado.application``) before an ``except`` clause of
+    ours could run: the loggers are silenced in the signal handler, which runs first, in this
+    thread. Installed only in the main thread and only over Python's own handler (a process that
+    ignores SIGINT, e.g. under nohup, keeps ignoring it). ``restore`` puts both back."""
+
+    LOGGERS = ("distributed", "tornado")
+
+    def __init__(self):
+        import signal
+
+        self._disabled: dict = {}
+        self._previous = None
+        if (threading.current_thread() is threading.main_thread()
+                and signal.getsignal(signal.SIGINT) is signal.default_int_handler):
+            self._previous = signal.signal(signal.SIGINT, self._on_sigint)
+
+    def _on_sigint(self, signum, frame):
+        # each logger of theirs that has its own level or handlers (tornado.application has
+        # both) logs on its own, whatever its parent's level: every one of them is disabled
+        for name, log in list(logging.root.manager.loggerDict.items()):
+            if isinstance(log, logging.Logger) and name.split(".")[0] in self.LOGGERS:
+                self._disabled.setdefault(name, log.disabled)
+                log.disabled = True
+        raise KeyboardInterrupt
+
+    def restore(self) -> None:
+        import signal
+
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)
+            self._previous = None
+        for name, disabled in self._disabled.items():
+            logging.getLogger(name).disabled = disabled
+        self._disabled.clear()
+
+
 def _fly(base, disp, todo, controllers, workers, scheduler, scheduler_timeout_s, seed, batch, mode, out_dir,
          already, progress) -> None:
     """Fly the runs of todo on the cluster, writing each batch's rows as a table part.
@@ -801,8 +843,7 @@ def _fly(base, disp, todo, controllers, workers, scheduler, scheduler_timeout_s,
     The thread is a daemon, so an interrupt or a cluster that fails to start is not held up by a
     warm-up still compiling."""
     n_failed = 0
-    client = cluster = quiet = None
-    level = 0
+    client = cluster = None
     box: dict = {}
 
     def warm():
@@ -813,6 +854,7 @@ def _fly(base, disp, todo, controllers, workers, scheduler, scheduler_timeout_s,
 
     th = threading.Thread(target=warm, name="aardock-warm-up", daemon=True)
     th.start()
+    quiet = _QuietOnInterrupt()
     try:
         client, cluster = _client(workers, scheduler, scheduler_timeout_s)
         th.join()
@@ -839,20 +881,14 @@ def _fly(base, disp, todo, controllers, workers, scheduler, scheduler_timeout_s,
             n_done += len(rows)
             n_failed += sum(r["status"] == "failed" for r in rows)
             bar.update(n_done, n_failed)
-    except KeyboardInterrupt:
-        # stopping mid-flight: the scheduler logs the comms it loses as they close (CRITICAL, with
-        # tracebacks); the interrupt is reported on one line by the caller
-        quiet = logging.getLogger("distributed")
-        level = quiet.level
-        quiet.setLevel(logging.CRITICAL + 1)
-        raise
     finally:
-        if client is not None:
-            client.close()
-        if cluster is not None:
-            cluster.close()
-        if quiet is not None:
-            quiet.setLevel(level)
+        try:
+            if client is not None:
+                client.close()
+            if cluster is not None:
+                cluster.close()
+        finally:
+            quiet.restore()
 
 
 def run_campaign(scenario: str | Scenario, runs: int, controllers=("bhosm", "flc"), workers: int = 2,
