@@ -57,11 +57,13 @@ def without_turbulence(fp: np.ndarray) -> np.ndarray:
 
 @kernel
 def node_winds(pos, tanker_pos, recv_pos, C, nose_body, U, fp, gx0, gdx, gtable, wake_p, bow_p,
-               tmp6, tmp3, out):
+               tmp6, tmp3, out, wake_held, refresh_wake):
     """Wind (m/s, NED) at each hose node pos (n, 3) into out (n, 3).
 
     C: receiver body -> NED; nose_body: nose tip in body axes; U: receiver airspeed for the bow
     wave (the nose's induced velocity is rotated into NED); fp: ``FLOW_SWITCHES`` record.
+    wake_held (n, 3): the tanker wake at the nodes, evaluated here when refresh_wake (and kept
+    for the steps that follow) or taken from it as last evaluated (``timing.wake_every_steps``).
     """
     sw = fp[0]
     wake = wake_p[0]
@@ -78,11 +80,15 @@ def node_winds(pos, tanker_pos, recv_pos, C, nose_body, U, fp, gx0, gdx, gtable,
             out[j, 1] += tmp6[1]
             out[j, 2] += tmp6[2]
         if sw.wake != 0.0:
-            u, v, w = wake_at(pos[j, 0] - tanker_pos[0], pos[j, 1] - tanker_pos[1],
-                              pos[j, 2] - tanker_pos[2], wake)
-            out[j, 0] += u
-            out[j, 1] += v
-            out[j, 2] += w
+            if refresh_wake:
+                u, v, w = wake_at(pos[j, 0] - tanker_pos[0], pos[j, 1] - tanker_pos[1],
+                                  pos[j, 2] - tanker_pos[2], wake)
+                wake_held[j, 0] = u
+                wake_held[j, 1] = v
+                wake_held[j, 2] = w
+            out[j, 0] += wake_held[j, 0]
+            out[j, 1] += wake_held[j, 1]
+            out[j, 2] += wake_held[j, 2]
         if sw.bow_wave != 0.0:
             dx, dy, dz = pos[j, 0] - nx, pos[j, 1] - ny, pos[j, 2] - nz
             # relative position in body axes: C^T d
@@ -96,28 +102,40 @@ def node_winds(pos, tanker_pos, recv_pos, C, nose_body, U, fp, gx0, gdx, gtable,
 
 @kernel
 def receiver_wind(recv_pos, C, tanker_pos, fp, gx0, gdx, gtable, wake_p, pts, wts, groups,
-                  samples, Cbn, tmp3, gust6, wake_ned, wind_ned, wind_rates):
+                  samples, Cbn, tmp3, gust6, wake_ned, wind_ned, wind_rates, refresh_wake,
+                  wake_rates_held):
     """Effective wind over the receiver: wind_ned (m/s, NED) and wind_rates (rad/s, body).
 
     Also returns the turbulence at the CG (gust6: u, v, w, p, q, r) and the wake's uniform part
     (wake_ned) for logging. Cbn: (3, 3) scratch for NED -> body; fp: ``FLOW_SWITCHES`` record.
+    The wake is sampled when refresh_wake; otherwise its uniform part wake_ned (NED) and its
+    rates wake_rates_held (body) are those it had when last sampled (``timing.wake_every_steps``;
+    wake_ned is then an input as well as an output).
     """
     sw = fp[0]
     for i in range(3):
         wind_ned[i] = sw.steady_wind_ned_mps[i]
         wind_rates[i] = 0.0
-        wake_ned[i] = 0.0
     for i in range(6):
         gust6[i] = 0.0
     if sw.wake != 0.0:
+        if refresh_wake:
+            for i in range(3):
+                for k in range(3):
+                    Cbn[i, k] = C[k, i]
+            wake_samples_body(pts, recv_pos, Cbn, tanker_pos, wake_p, samples, tmp3)
+            effective_wind(pts, wts, groups, samples, tmp3, wind_rates)
+            for i in range(3):
+                wake_ned[i] = C[i, 0] * tmp3[0] + C[i, 1] * tmp3[1] + C[i, 2] * tmp3[2]
+                wake_rates_held[i] = wind_rates[i]
+        else:
+            for i in range(3):
+                wind_rates[i] = wake_rates_held[i]
         for i in range(3):
-            for k in range(3):
-                Cbn[i, k] = C[k, i]
-        wake_samples_body(pts, recv_pos, Cbn, tanker_pos, wake_p, samples, tmp3)
-        effective_wind(pts, wts, groups, samples, tmp3, wind_rates)
-        for i in range(3):
-            wake_ned[i] = C[i, 0] * tmp3[0] + C[i, 1] * tmp3[1] + C[i, 2] * tmp3[2]
             wind_ned[i] += wake_ned[i]
+    else:
+        for i in range(3):
+            wake_ned[i] = 0.0
     if sw.turbulence != 0.0:
         gust_at(gx0, gdx, gtable, recv_pos[0], gust6)
         for i in range(3):

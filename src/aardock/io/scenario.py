@@ -57,6 +57,10 @@ class Timing(StrictModel):
     # 2 RK4 substeps of 10 ms: the hose is stable to ~40 ms at N = 20 and its drogue error vs a
     # 0.25 ms reference is 3.5e-4 m at 10 ms (hose benchmark); the cost is linear in substeps
     hose_substeps: StrictInt = Field(2, ge=1, le=100)
+    # the tanker wake (a steady field in the tanker's frame) is evaluated at the receiver's
+    # sample points and the hose nodes every this many steps and held between; 1: every step
+    # (the exact model). A cheaper step kept only where benchmarks/sensitivity_step.py passes
+    wake_every_steps: StrictInt = Field(1, ge=1, le=50)
 
     @model_validator(mode="after")
     def _steps(self):
