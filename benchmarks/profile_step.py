@@ -45,7 +45,7 @@ def _plant(n, x0, u, wind, wr, rho, g, ac, dt):
 def _receiver_flows(n, w, x):
     C, Cbn = np.zeros((3, 3)), np.zeros((3, 3))
     tmp3, gust6, wake, wind, wr = np.zeros(3), np.zeros(6), np.zeros(3), np.zeros(3), np.zeros(3)
-    wrh = np.zeros(3)
+    hist = np.zeros((2, 1, 6))
     tank = w.tanker0_ned.copy()
     dcm_body_to_ned(x[6:10], C)
     s = 0.0
@@ -53,7 +53,7 @@ def _receiver_flows(n, w, x):
         tank[0] = w.tanker0_ned[0] + w.tanker_speed_mps * k * w.dt_s
         receiver_wind(x[0:3], C, tank, w.flow_params, w.gust_x0, w.gust_dx, w.gust_table, w.wake_params,
                       w.sample_pts, w.sample_wts, w.sample_groups, w.sample_work, Cbn, tmp3, gust6, wake,
-                      wind, wr, k % w.wake_every == 0, wrh)
+                      wind, wr, hist, k % w.wake_every == 0, k == 0, (k % w.wake_every) / w.wake_every)
         s += wind[0]
     return s
 
@@ -66,10 +66,11 @@ def _node_flows(n, w, x, hpos):
     out = np.zeros((hpos.shape[0], 3))
     tank = w.tanker0_ned.copy()
     s = 0.0
-    held = np.zeros((hpos.shape[0], 3))
+    hist = np.zeros((2, hpos.shape[0], 3))
     for k in range(n):
         node_winds(hpos, tank, x[0:3], C, w.ac_true.nose_body_m, 200.0, w.flow_params, w.gust_x0, w.gust_dx,
-                   w.gust_table, w.wake_params, w.bow_params, tmp6, tmp3, out, held, k % w.wake_every == 0)
+                   w.gust_table, w.wake_params, w.bow_params, tmp6, tmp3, out, hist, k % w.wake_every == 0, k == 0,
+                   (k % w.wake_every) / w.wake_every)
         s += out[-1, 0]
     return s
 

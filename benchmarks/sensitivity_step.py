@@ -4,8 +4,11 @@ setting over many turbulence seeds, paired seed by seed, each controller flying 
     PYTHONPATH=src python benchmarks/sensitivity_step.py [--seeds 200] [--setting hose_substeps=1]
         [--scenario case2-moderate] [--controllers bhosm,flc,lqr,adrc] [--workers 2] [--write]
 
-The reference is the field's default in the scenario model (``timing.hose_substeps``: 2), flown
-against the cheap setting whatever the scenario file itself sets.
+The reference is each field's default in the scenario model (``timing.hose_substeps``: 2,
+``timing.wake_every_steps``: 1), flown against the cheap setting whatever the scenario file itself
+sets. ``--setting`` takes one or more comma-separated timing fields (``hose_substeps=1,
+wake_every_steps=5``): the cheap run sets them all, the reference none, so their errors are judged
+together.
 
 Each controller flies the controller section of its tuned file for the scenario's world
 (`case2-moderate-<controller>-tuned` in the paper's world, `case2-moderate-real-<controller>-tuned`
@@ -36,7 +39,7 @@ def _tuned(scenario: str, kind: str) -> str:
 
 def _job(args):
     """R_max [m] (inf when diverged) of each seed, reference and cheap setting, one controller."""
-    scenario, kind, field, ref_value, value, seeds = args
+    scenario, kind, ref, cheap, seeds = args
     from aardock.io.results import metrics_of
     from aardock.io.scenario import load_scenario
     from aardock.sim import simulate
@@ -47,7 +50,7 @@ def _job(args):
     for s in seeds:
         scn = base.with_updates(flows={"seed": s})
         pair = []
-        for cfg in (scn.with_updates(timing={field: ref_value}), scn.with_updates(timing={field: value})):
+        for cfg in (scn.with_updates(timing=ref), scn.with_updates(timing=cheap)):
             m = metrics_of(simulate(cfg, kind, log=False))
             pair.append(np.inf if m["diverged"] else float(m["R_max_m"]))
         out.append(pair)
@@ -67,17 +70,22 @@ def main():
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--write", action="store_true", help="write the result into docs/PERFORMANCE.md")
     a = ap.parse_args()
-    field, value = a.setting.split("=")
     base = load_scenario(a.scenario)
-    cheap_value = type(getattr(base.timing, field))(value)
-    ref_value = Timing.model_fields[field].default
+    cheap, ref = {}, {}
+    for item in a.setting.split(","):
+        name, value = item.split("=")
+        cheap[name.strip()] = type(getattr(base.timing, name.strip()))(value)
+        ref[name.strip()] = Timing.model_fields[name.strip()].default
+    field = ",".join(cheap)
+    ref_value = ",".join(str(v) for v in ref.values())
+    cheap_value = ",".join(str(v) for v in cheap.values())
     kinds = [k.strip() for k in a.controllers.split(",") if k.strip()]
     seeds = list(range(SEED0, SEED0 + a.seeds))
     chunks = [seeds[i::4] for i in range(4)]
     t0 = time.perf_counter()
     pairs = {k: {} for k in kinds}
     with process_pool(a.workers) as ex:
-        for kind, ss, out in ex.map(_job, [(a.scenario, k, field, ref_value, cheap_value, c)
+        for kind, ss, out in ex.map(_job, [(a.scenario, k, ref, cheap, c)
                                          for k in kinds for c in chunks]):
             pairs[kind].update(zip(ss, out, strict=True))
     lines = []

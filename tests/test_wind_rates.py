@@ -72,7 +72,7 @@ def path():
     for k in range(n):
         pos = np.array([X_START + V * k * DT, -17.8, -H])
         receiver_wind(pos, C, tanker, fp, gx0, gdx, gtable, wake_p, PTS, WTS, GRP, samples, Cbn,
-                      tmp3, gust6, wake_ned, wind, rates, True, np.zeros(3))
+                      tmp3, gust6, wake_ned, wind, rates, np.zeros((2, 1, 6)), True, True, 0.0)
         out_wind[k], out_rates[k] = wind, rates
         # the sampled-gradient path (field.py, used for the wake) on the same gust field
         for i in range(PTS.shape[0]):
@@ -171,4 +171,4 @@ def test_flat_switch_array_is_refused_when_compiling():
     with pytest.raises(TypingError):
         receiver_wind(np.zeros(3), np.eye(3), np.zeros(3), np.zeros(6), 0.0, 1.0, np.zeros((2, 6)),
                       np.zeros(1, WAKE_PARAMS), PTS, WTS, GRP, samples, Cbn, tmp3, np.zeros(6),
-                      np.zeros(3), np.zeros(3), np.zeros(3), True, np.zeros(3))
+                      np.zeros(3), np.zeros(3), np.zeros(3), np.zeros((2, 1, 6)), True, True, 0.0)

@@ -56,14 +56,35 @@ def without_turbulence(fp: np.ndarray) -> np.ndarray:
 
 
 @kernel
+def wake_extrapolated(latest, before, frac):
+    """The wake between its evaluations: the line through the last two, latest + frac (latest -
+    before), frac = steps since the latest / steps between evaluations, in [0, 1). Second-order
+    accurate in the evaluation interval (a zero-order hold is first-order: held every 5 steps
+    it moved the median case2-moderate R_max by 1.3 mm, over the 1 mm the cheaper-step
+    criterion allows; benchmarks/sensitivity_step.py)."""
+    return latest + frac * (latest - before)
+
+
+@kernel
+def _push(hist, j, i, value, first):
+    """A new evaluation into hist[0, j, i], the one it replaces into hist[1, j, i] (both the new
+    one on the first evaluation: no slope yet)."""
+    hist[1, j, i] = value if first else hist[0, j, i]
+    hist[0, j, i] = value
+
+
+@kernel
 def node_winds(pos, tanker_pos, recv_pos, C, nose_body, U, fp, gx0, gdx, gtable, wake_p, bow_p,
-               tmp6, tmp3, out, wake_held, refresh_wake):
+               tmp6, tmp3, out, wake_hist, refresh_wake, first_wake, wake_frac):
     """Wind (m/s, NED) at each hose node pos (n, 3) into out (n, 3).
 
     C: receiver body -> NED; nose_body: nose tip in body axes; U: receiver airspeed for the bow
     wave (the nose's induced velocity is rotated into NED); fp: ``FLOW_SWITCHES`` record.
-    wake_held (n, 3): the tanker wake at the nodes, evaluated here when refresh_wake (and kept
-    for the steps that follow) or taken from it as last evaluated (``timing.wake_every_steps``).
+    The tanker wake at the nodes (``timing.wake_every_steps``): evaluated here when
+    refresh_wake, into wake_hist[0] (n, 3), whose values move to wake_hist[1] (the evaluation
+    before; on the first_wake, the same values); between evaluations it is extrapolated
+    linearly from the last two, wake_frac = steps since the last / steps between them (0 at an
+    evaluation, which is then used as is). ``wake_extrapolated`` holds the rule.
     """
     sw = fp[0]
     wake = wake_p[0]
@@ -83,12 +104,15 @@ def node_winds(pos, tanker_pos, recv_pos, C, nose_body, U, fp, gx0, gdx, gtable,
             if refresh_wake:
                 u, v, w = wake_at(pos[j, 0] - tanker_pos[0], pos[j, 1] - tanker_pos[1],
                                   pos[j, 2] - tanker_pos[2], wake)
-                wake_held[j, 0] = u
-                wake_held[j, 1] = v
-                wake_held[j, 2] = w
-            out[j, 0] += wake_held[j, 0]
-            out[j, 1] += wake_held[j, 1]
-            out[j, 2] += wake_held[j, 2]
+                _push(wake_hist, j, 0, u, first_wake)
+                _push(wake_hist, j, 1, v, first_wake)
+                _push(wake_hist, j, 2, w, first_wake)
+                out[j, 0] += u
+                out[j, 1] += v
+                out[j, 2] += w
+            else:
+                for i in range(3):
+                    out[j, i] += wake_extrapolated(wake_hist[0, j, i], wake_hist[1, j, i], wake_frac)
         if sw.bow_wave != 0.0:
             dx, dy, dz = pos[j, 0] - nx, pos[j, 1] - ny, pos[j, 2] - nz
             # relative position in body axes: C^T d
@@ -102,15 +126,15 @@ def node_winds(pos, tanker_pos, recv_pos, C, nose_body, U, fp, gx0, gdx, gtable,
 
 @kernel
 def receiver_wind(recv_pos, C, tanker_pos, fp, gx0, gdx, gtable, wake_p, pts, wts, groups,
-                  samples, Cbn, tmp3, gust6, wake_ned, wind_ned, wind_rates, refresh_wake,
-                  wake_rates_held):
+                  samples, Cbn, tmp3, gust6, wake_ned, wind_ned, wind_rates, wake_hist,
+                  refresh_wake, first_wake, wake_frac):
     """Effective wind over the receiver: wind_ned (m/s, NED) and wind_rates (rad/s, body).
 
     Also returns the turbulence at the CG (gust6: u, v, w, p, q, r) and the wake's uniform part
     (wake_ned) for logging. Cbn: (3, 3) scratch for NED -> body; fp: ``FLOW_SWITCHES`` record.
-    The wake is sampled when refresh_wake; otherwise its uniform part wake_ned (NED) and its
-    rates wake_rates_held (body) are those it had when last sampled (``timing.wake_every_steps``;
-    wake_ned is then an input as well as an output).
+    The wake is sampled when refresh_wake, its uniform part (NED) and rates (body) kept in row 0
+    of wake_hist (2, 6) (row 1: the sampling before); between samplings both are extrapolated
+    linearly from the last two (``node_winds``, ``timing.wake_every_steps``).
     """
     sw = fp[0]
     for i in range(3):
@@ -127,10 +151,12 @@ def receiver_wind(recv_pos, C, tanker_pos, fp, gx0, gdx, gtable, wake_p, pts, wt
             effective_wind(pts, wts, groups, samples, tmp3, wind_rates)
             for i in range(3):
                 wake_ned[i] = C[i, 0] * tmp3[0] + C[i, 1] * tmp3[1] + C[i, 2] * tmp3[2]
-                wake_rates_held[i] = wind_rates[i]
+                _push(wake_hist, 0, i, wake_ned[i], first_wake)
+                _push(wake_hist, 0, 3 + i, wind_rates[i], first_wake)
         else:
             for i in range(3):
-                wind_rates[i] = wake_rates_held[i]
+                wake_ned[i] = wake_extrapolated(wake_hist[0, 0, i], wake_hist[1, 0, i], wake_frac)
+                wind_rates[i] = wake_extrapolated(wake_hist[0, 0, 3 + i], wake_hist[1, 0, 3 + i], wake_frac)
         for i in range(3):
             wind_ned[i] += wake_ned[i]
     else:

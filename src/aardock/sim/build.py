@@ -277,7 +277,7 @@ def station_wind(world: World, x: np.ndarray) -> np.ndarray:
     out = [np.zeros(3) for _ in range(5)]
     receiver_wind(x[0:3], C, world.tanker0_ned, fp, 0.0, 1.0, np.zeros((2, 6)), world.wake_params,
                   world.sample_pts, world.sample_wts, world.sample_groups, world.sample_work.copy(),
-                  np.zeros((3, 3)), out[0], np.zeros(6), out[1], out[2], out[3], True, out[4])
+                  np.zeros((3, 3)), out[0], np.zeros(6), out[1], out[2], out[3], np.zeros((2, 1, 6)), True, True, 0.0)
     return out[2]
 
 

@@ -83,8 +83,10 @@ def run_loop(w, n_steps, control_on, ac_model, cp, cstate, cout, sp, ring, noise
     wind = np.zeros(3)
     wrates = np.zeros(3)
     wnodes = np.zeros((nn, 3))
-    wake_nodes = np.zeros((nn, 3))  # the wake at the nodes and its rates over the receiver, as
-    wake_rates = np.zeros(3)        # last evaluated (every w.wake_every steps)
+    # the wake at the nodes and over the receiver at its last two evaluations (every w.wake_every
+    # steps), extrapolated between them
+    wake_nodes = np.zeros((2, nn, 3))
+    wake_recv = np.zeros((2, 1, 6))
     tank = np.zeros(3)
     pod = np.zeros(3)
     pod_v = np.zeros(3)
@@ -153,14 +155,16 @@ def run_loop(w, n_steps, control_on, ac_model, cp, cstate, cout, sp, ring, noise
                         + C[i, 2] * probe_body[2])
         if dock_on:
             probe_velocity(x, C, probe_body, d.tip_vel)
-        refresh_wake = k % w.wake_every == 0
+        wake_phase = k % w.wake_every
+        wake_frac = wake_phase / w.wake_every
         receiver_wind(x_pos, C, tank, flow_params, w.gust_x0, w.gust_dx, gust_table,
                       wake_params, sample_pts, sample_wts, sample_groups, sample_work,
-                      Cbn, tmp3, gust6, wake_ned, wind, wrates, refresh_wake, wake_rates)
+                      Cbn, tmp3, gust6, wake_ned, wind, wrates, wake_recv, wake_phase == 0, k == 0,
+                      wake_frac)
         flight_state_from(x, wind, C, fs)
         node_winds(hpos, tank, x_pos, C, nose_body, fs.airspeed, flow_params, w.gust_x0,
                    w.gust_dx, gust_table, wake_params, bow_params, tmp6, tmp3, wnodes,
-                   wake_nodes, refresh_wake)
+                   wake_nodes, wake_phase == 0, k == 0, wake_frac)
         for i in range(3):
             rel[i] = hpos[nn - 1, i] - probe[i]
         e_y = -rel[1]
