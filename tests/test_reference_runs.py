@@ -55,9 +55,12 @@ def test_realistic_scenario_with_every_option_off_reproduces_the_reference(case,
 
     real = load_scenario(f"{case}-real")
     assert world_of(real) == "realistic"
-    # the realistic scenarios keep two hose substeps where the paper's take one (a numerical
-    # choice, measured per world in docs/PERFORMANCE.md, not a realism option): fly the paper's
-    off = real.with_updates(**REALISM_OFF, timing={"hose_substeps": load_scenario(case).timing.hose_substeps})
+    # the realistic scenarios keep two hose substeps and the wake every step where the paper's
+    # take one and every 3rd (numerical choices, measured per world in docs/PERFORMANCE.md, not
+    # realism options): fly the paper's
+    paper = load_scenario(case).timing
+    off = real.with_updates(**REALISM_OFF, timing={"hose_substeps": paper.hose_substeps,
+                                                   "wake_every_steps": paper.wake_every_steps})
     assert world_of(off) == "paper"
     ref = np.load(REF / f"{case}-{controller}.npz")
     ds = aardock.simulate(off, controller)
