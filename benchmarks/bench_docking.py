@@ -2,9 +2,9 @@
 wave, controller and observers) after compilation, beside JSBSim's bare F-16 flying 100 s at
 120 Hz. Ratio < 1 means our whole docking loop is faster than JSBSim's aircraft alone.
 
-The machine's speed drifts by 10-20 % over minutes here, so the three runs (ours with one and
-with two hose substeps, JSBSim's) are timed in interleaved rounds and each keeps its best: a
-ratio compares runs that saw the same machine.
+The machine's speed drifts by 10-20 % over minutes here, so the three runs (ours with the
+scenario's step and in the exact model, JSBSim's) are timed in interleaved rounds and each
+keeps its best: a ratio compares runs that saw the same machine.
 
     PYTHONPATH=src python benchmarks/bench_docking.py [--cold]
 """
@@ -48,8 +48,9 @@ def main():
     t0 = time.perf_counter()
     setup = build(scn)
     build_s = time.perf_counter() - t0
-    # the same run with two hose substeps (the default, and the realistic world's), side by side
-    two = scn.with_updates(timing={"hose_substeps": 2})
+    # the same run in the exact model (the defaults: two hose substeps, the wake every step, as in
+    # the realistic world), side by side with the shipped cheaper step
+    two = scn.with_updates(timing={"hose_substeps": 2, "wake_every_steps": 1})
     setup2 = build(two)
     simulate(two, "bhosm", setup=setup2)  # its first run sets up nothing the timing should see
     best = best2 = js = float("inf")
@@ -61,15 +62,17 @@ def main():
         js = None if j is None else min(js, j)
     print(f"build (trim, hose settling, gust field): {build_s * 1e3:.0f} ms")
     print(f"docking loop, 100 s (5000 steps, {res.rows} logged, hose_substeps = "
-          f"{scn.timing.hose_substeps}): {best * 1e3:.1f} ms (best of {ROUNDS} rounds of 3)")
-    print(f"the same run with hose_substeps = 2: {best2 * 1e3:.1f} ms (ratio {best / best2:.2f})")
+          f"{scn.timing.hose_substeps}, wake_every_steps = {scn.timing.wake_every_steps}): {best * 1e3:.1f} ms "
+          f"(best of {ROUNDS} rounds of 3)")
+    print(f"the same run in the exact model (hose_substeps = 2, wake_every_steps = 1): {best2 * 1e3:.1f} ms "
+          f"(ratio {best / best2:.3f})")
     if js is None:
         print("jsbsim not installed (pip install '.[bench]'): no ratio")
         return
     print(f"JSBSim F-16 alone, 100 s at 120 Hz: {js * 1e3:.1f} ms")
-    print(f"ratio aardock docking loop / JSBSim bare aircraft: {best / js:.2f} (goal < 1)")
-    print(f"ratio incl. build: {(best + build_s) / js:.2f}")
-    print(f"ratio with hose_substeps = 2: {best2 / js:.2f}")
+    print(f"ratio aardock docking loop / JSBSim bare aircraft: {best / js:.3f} (goal < 1)")
+    print(f"ratio incl. build: {(best + build_s) / js:.3f}")
+    print(f"ratio in the exact model: {best2 / js:.3f}")
 
 
 if __name__ == "__main__":

@@ -1,7 +1,9 @@
 """The compiled docking loop.
 
 One controller step (dt) advances, in this order: the tanker (straight and level, north), the
-flow field over the receiver and at the hose nodes, the sensing stage (truth -> measurement),
+flow field over the receiver and at the hose nodes (the tanker wake evaluated every
+``w.wake_every`` steps and extrapolated linearly between, ``flows.total``; 1: every step), the
+sensing stage (truth -> measurement),
 the controller (measurement and its own aircraft model only; every ``control_every`` steps, its
 command held in between and applied ``command_delay_steps`` later), the actuators, the receiver
 plant (RK4, truth) and the hose (``hose_substeps`` RK4 substeps). Every truth signal goes into
