@@ -357,3 +357,15 @@ def test_misspelt_dryden_field_fails_at_build_and_compile_time():
 
     with pytest.raises((TypingError, KeyError), match="A_d"):
         read(p)
+
+
+def test_gust_velocity_at_is_gust_at_s_first_three_columns_bit_for_bit():
+    # the hose nodes take the gust velocity alone; it must be the interpolation the receiver gets
+    from aardock.flows.dryden import gust_at, gust_velocity_at
+
+    rng = np.random.default_rng(11)
+    table = rng.standard_normal((50, 6))
+    out6 = np.zeros(6)
+    for x in np.concatenate([rng.uniform(-30.0, 530.0, 500), [0.0, 10.0, 490.0, 500.0, 1e9]]):
+        gust_at(-5.0, 10.0, table, x, out6)
+        assert gust_velocity_at(-5.0, 10.0, table, x) == tuple(out6[:3]), x

@@ -372,7 +372,23 @@ def frozen_gust_field(x_start_m, x_end_m, V, altitude_m, spec: DrydenSpec, dx_m,
 @kernel
 def gust_at(x0, dx, table, x, out6):
     """Linear interpolation of a frozen gust table at x (m), clamped to its ends."""
-    n = table.shape[0]
+    i, j, f = _gust_index(x0, dx, table.shape[0], x)
+    for c in range(DRYDEN_NOUT):
+        out6[c] = (1.0 - f) * table[i, c] + f * table[j, c]
+
+
+@kernel
+def gust_velocity_at(x0, dx, table, x):
+    """The gust velocity (u, v, w) (m/s) of ``gust_at`` alone (the hose nodes take no rates):
+    the same interpolation of the table's first three columns, so the same bits."""
+    i, j, f = _gust_index(x0, dx, table.shape[0], x)
+    return ((1.0 - f) * table[i, 0] + f * table[j, 0], (1.0 - f) * table[i, 1] + f * table[j, 1],
+            (1.0 - f) * table[i, 2] + f * table[j, 2])
+
+
+@kernel
+def _gust_index(x0, dx, n, x):
+    """Rows i, j = i + 1 and weight f of x (m) in a table of n rows from x0 by dx, clamped."""
     s = (x - x0) / dx
     if s <= 0.0:
         i, f = 0, 0.0
@@ -382,5 +398,4 @@ def gust_at(x0, dx, table, x, out6):
         i = int(math.floor(s))
         f = s - i
     j = i + 1 if i + 1 < n else i
-    for c in range(DRYDEN_NOUT):
-        out6[c] = (1.0 - f) * table[i, c] + f * table[j, c]
+    return i, j, f

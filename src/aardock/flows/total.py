@@ -18,7 +18,7 @@ import numpy as np
 from .. import records
 from ..compiled import kernel
 from .bow_wave import bow_wave_velocity
-from .dryden import gust_at
+from .dryden import gust_at, gust_velocity_at
 from .field import effective_wind, wake_samples_body
 from .wake import wake_at
 
@@ -96,10 +96,10 @@ def node_winds(pos, tanker_pos, recv_pos, C, nose_body, U, fp, gx0, gdx, gtable,
         out[j, 1] = sw.steady_wind_ned_mps[1]
         out[j, 2] = sw.steady_wind_ned_mps[2]
         if sw.turbulence != 0.0:
-            gust_at(gx0, gdx, gtable, pos[j, 0], tmp6)
-            out[j, 0] += tmp6[0]
-            out[j, 1] += tmp6[1]
-            out[j, 2] += tmp6[2]
+            gu, gv, gw = gust_velocity_at(gx0, gdx, gtable, pos[j, 0])
+            out[j, 0] += gu
+            out[j, 1] += gv
+            out[j, 2] += gw
         if sw.wake != 0.0:
             if refresh_wake:
                 u, v, w = wake_at(pos[j, 0] - tanker_pos[0], pos[j, 1] - tanker_pos[1],

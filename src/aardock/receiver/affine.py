@@ -113,7 +113,7 @@ def lumped_disturbances(x, u, wind_ned, wind_rates, rho, g, ac, work, fs, out):
     # full-force path rates (thrust included: it is not an input of the X2 loop)
     T = max_thrust(rho, ac) * u[3]
     Ck = work[30:39].reshape((3, 3))
-    tb0, tb2 = T * math.cos(ac.sigma_rad), -T * math.sin(ac.sigma_rad)
+    tb0, tb2 = T * ac.cos_sigma, -T * ac.sin_sigma
     fy = Fk[1] + Ck[1, 0] * tb0 + Ck[1, 2] * tb2
     fz = Fk[2] + Ck[2, 0] * tb0 + Ck[2, 2] * tb2
     cm, sm = math.cos(mu), math.sin(mu)

@@ -186,6 +186,8 @@ AIRCRAFT_FIELDS = (
     RecordField("thrust_sl_n", (), "N", "maximum thrust at sea level"),
     RecordField("lapse_exponent", (), "1", "thrust density-lapse exponent n"),
     RecordField("sigma_rad", (), "rad", "thrust inclination to the body x axis"),
+    RecordField("cos_sigma", (), "1", "cos(sigma_rad), computed with it (once, not per call)"),
+    RecordField("sin_sigma", (), "1", "sin(sigma_rad), computed with it"),
     RecordField("probe_body_m", (3,), "m", "probe tip in body axes"),
     RecordField("nose_body_m", (3,), "m", "nose tip in body axes"),
 ) + tuple(RecordField(n, (), _aero_units(n), f"aerodynamic coefficient {n} (App. A)") for n in AERO_NAMES) + tuple(
@@ -212,6 +214,8 @@ def aircraft_params(data: AircraftData, scale: dict[str, float] | None = None,
     p.thrust_sl_n = data.propulsion.thrust_sl_n
     p.lapse_exponent = data.propulsion.lapse_exponent
     p.sigma_rad = math.radians(data.propulsion.sigma_deg)
+    # the libm the compiled code calls, so the same bits as math.cos / math.sin there
+    p.cos_sigma, p.sin_sigma = math.cos(p.sigma_rad), math.sin(p.sigma_rad)
     p.probe_body_m[:] = g.probe_body_m
     p.nose_body_m[:] = g.nose_body_m
     for name in AERO_NAMES:
@@ -319,12 +323,19 @@ def forces_moments(ua, va, wa, p, q, r, pw, qw, rw, u, rho, ac):
     rad, rad, fraction of Tmax). Lift, drag and side force act in wind axes as [-D, C, -L];
     moments [Q S b cl, Q S c cm, Q S b cn] in body axes (App. A).
     """
+    return forces_moments_at(ua, va, wa, p, q, r, pw, qw, rw, u, rho, max_thrust(rho, ac), ac)
+
+
+@kernel
+def forces_moments_at(ua, va, wa, p, q, r, pw, qw, rw, u, rho, t_max, ac):
+    """``forces_moments`` with the maximum thrust t_max = ``max_thrust(rho, ac)`` (N) given:
+    an integrator whose stages share rho computes it (a power) once per step."""
     V, alpha, beta = air_data(ua, va, wa)
     cL, cD, cC, cl, cm, cn = aero_coefficients(alpha, beta, V, p - pw, q - qw, r - rw, u[0], u[1],
                                                u[2], ac)
     qs = 0.5 * rho * V * V * ac.wing_area_m2
     fx, fy, fz = wind_to_body(alpha, beta, -qs * cD, qs * cC, -qs * cL)
-    T = max_thrust(rho, ac) * u[3]
-    fx += T * math.cos(ac.sigma_rad)
-    fz -= T * math.sin(ac.sigma_rad)
+    T = t_max * u[3]
+    fx += T * ac.cos_sigma
+    fz -= T * ac.sin_sigma
     return fx, fy, fz, qs * ac.span_m * cl, qs * ac.chord_m * cm, qs * ac.span_m * cn

@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..compiled import kernel
-from .aircraft import air_data, forces_moments
+from .aircraft import air_data, forces_moments_at, max_thrust
 
 NX = 13
 IX_POS, IX_VEL, IX_QUAT, IX_RATE = 0, 3, 6, 10
@@ -70,6 +70,13 @@ def plant_rhs(x, u, wind_ned, wind_rates, rho, g, ac, work, xdot):
     velocity, the App. A forces and Euler's equations J dw/dt = M - w x J w. work is unused
     (kept for a uniform signature).
     """
+    plant_rhs_at(x, u, wind_ned, wind_rates, rho, max_thrust(rho, ac), g, ac, xdot)
+
+
+@kernel
+def plant_rhs_at(x, u, wind_ned, wind_rates, rho, t_max, g, ac, xdot):
+    """``plant_rhs`` with the maximum thrust t_max = ``max_thrust(rho, ac)`` (N) given (the RK4
+    stages share rho, so it is computed once per step)."""
     u_, v_, w_ = x[3], x[4], x[5]
     q0, q1, q2, q3 = x[6], x[7], x[8], x[9]
     p, q, r = x[10], x[11], x[12]
@@ -86,8 +93,8 @@ def plant_rhs(x, u, wind_ned, wind_rates, rho, g, ac, work, xdot):
     ua = u_ - (c00 * W0 + c10 * W1 + c20 * W2)
     va = v_ - (c01 * W0 + c11 * W1 + c21 * W2)
     wa = w_ - (c02 * W0 + c12 * W1 + c22 * W2)
-    fx, fy, fz, ml, mm, mn = forces_moments(ua, va, wa, p, q, r, wind_rates[0], wind_rates[1],
-                                            wind_rates[2], u, rho, ac)
+    fx, fy, fz, ml, mm, mn = forces_moments_at(ua, va, wa, p, q, r, wind_rates[0], wind_rates[1],
+                                               wind_rates[2], u, rho, t_max, ac)
     m = ac.mass_kg
     xdot[0] = c00 * u_ + c01 * v_ + c02 * w_
     xdot[1] = c10 * u_ + c11 * v_ + c12 * w_
@@ -133,17 +140,17 @@ def plant_rk4_step(x, u, wind_ned, wind_rates, rho, g, ac, dt, work):
     k3 = work[26:39]
     k4 = work[39:52]
     xs = work[52:65]
-    scratch = work[65:89]
-    plant_rhs(x, u, wind_ned, wind_rates, rho, g, ac, scratch, k1)
+    t_max = max_thrust(rho, ac)
+    plant_rhs_at(x, u, wind_ned, wind_rates, rho, t_max, g, ac, k1)
     for i in range(NX):
         xs[i] = x[i] + 0.5 * dt * k1[i]
-    plant_rhs(xs, u, wind_ned, wind_rates, rho, g, ac, scratch, k2)
+    plant_rhs_at(xs, u, wind_ned, wind_rates, rho, t_max, g, ac, k2)
     for i in range(NX):
         xs[i] = x[i] + 0.5 * dt * k2[i]
-    plant_rhs(xs, u, wind_ned, wind_rates, rho, g, ac, scratch, k3)
+    plant_rhs_at(xs, u, wind_ned, wind_rates, rho, t_max, g, ac, k3)
     for i in range(NX):
         xs[i] = x[i] + dt * k3[i]
-    plant_rhs(xs, u, wind_ned, wind_rates, rho, g, ac, scratch, k4)
+    plant_rhs_at(xs, u, wind_ned, wind_rates, rho, t_max, g, ac, k4)
     for i in range(NX):
         x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
     n = np.sqrt(x[6] ** 2 + x[7] ** 2 + x[8] ** 2 + x[9] ** 2)

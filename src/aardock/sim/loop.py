@@ -145,6 +145,9 @@ def run_loop(w, n_steps, control_on, ac_model, cp, cstate, cout, sp, ring, noise
     act_lo, act_hi, act_tau, act_tau_down, act_rate = w.act_lo, w.act_hi, w.act_tau, w.act_tau_down, w.act_rate
     hose_params, hose_work, nav_params = w.hose_params, w.hose_work, w.nav_params
     tanker0_ned, pod_offset_ned = w.tanker0_ned, w.pod_offset_ned
+    # the density at the pod: the tanker flies level, so it is computed again only when the
+    # pod's height changes (an ISA density is a power)
+    z_pod, rho_pod = np.nan, 0.0
     for k in range(n_steps + 1):
         fs = fs_rec[0]
         t = k * dt
@@ -267,8 +270,10 @@ def run_loop(w, n_steps, control_on, ac_model, cp, cstate, cout, sp, ring, noise
             plant_rk4_step(x, u_act, wind, wrates, rho_t, w.g_mps2, ac, dt, pwork)
         else:
             x[0] += V_t * dt
+        if pod[2] != z_pod:
+            z_pod, rho_pod = pod[2], density(pod[2], w.rho_model)
         if not dock_on:
-            hose_step(hpos, hvel, pod, pod_v, pod_a, wnodes, density(pod[2], w.rho_model), ext,
+            hose_step(hpos, hvel, pod, pod_v, pod_a, wnodes, rho_pod, ext,
                       hose_params, hose_work, dt, w.hose_substeps)
             continue
         # docking: the reel sets the trailed length, a captured drogue is latched on the probe
@@ -281,7 +286,7 @@ def run_loop(w, n_steps, control_on, ac_model, cp, cstate, cout, sp, ring, noise
                              + C1[i, 2] * probe_body[2])
             probe_velocity(x, C1, probe_body, tip_v1)
         reel_x[0], reel_x[1] = d.reel_length_m, d.reel_speed_mps
-        hose_step_ext(hpos, hvel, pod, pod_v, pod_a, wnodes, density(pod[2], w.rho_model), ext,
+        hose_step_ext(hpos, hvel, pod, pod_v, pod_a, wnodes, rho_pod, ext,
                       hose_params, hose_work, dt, w.hose_substeps, rp.on == 1, reel_x,
                       rp.tension_set_N, rp.damping_Nspm, rp.drum_mass_kg, rp.length_full_m,
                       rp.length_min_m, coupled, probe, d.tip_vel, probe1, tip_v1, tip_now)
