@@ -57,6 +57,35 @@ def _job(args):
     return kind, seeds, out
 
 
+def _parse_setting(text: str, base, timing_model) -> tuple[dict, dict]:
+    """The cheap and the reference timing of ``--setting name=value[,name=value...]``; exits with
+    one line naming the problem (not a timing field, no value, a repeated field, a value of the
+    wrong kind or out of the field's range) before any run."""
+    import sys
+
+    cheap, ref = {}, {}
+    fields = sorted(timing_model.model_fields)
+    for item in text.split(","):
+        name, eq, value = (part.strip() for part in item.partition("="))
+        if not eq or not name or not value:
+            sys.exit(f"--setting: {item!r} is not name=value (timing fields: {', '.join(fields)})")
+        if name not in timing_model.model_fields:
+            sys.exit(f"--setting: {name!r} is not a timing field (one of: {', '.join(fields)})")
+        if name in cheap:
+            sys.exit(f"--setting: {name} is given twice")
+        kind = type(getattr(base.timing, name))
+        try:
+            cheap[name] = kind(value)
+        except ValueError:
+            sys.exit(f"--setting: {name} = {value!r} is not a{'n integer' if kind is int else ' number'}")
+        ref[name] = timing_model.model_fields[name].default
+    try:
+        base.with_updates(timing=cheap)
+    except ValueError as exc:
+        sys.exit(f"--setting: {str(exc).strip().splitlines()[-1].strip()}")
+    return cheap, ref
+
+
 def main():
     from aardock.campaign import wilson_interval
     from aardock.io.scenario import Timing, load_scenario
@@ -71,11 +100,7 @@ def main():
     ap.add_argument("--write", action="store_true", help="write the result into docs/PERFORMANCE.md")
     a = ap.parse_args()
     base = load_scenario(a.scenario)
-    cheap, ref = {}, {}
-    for item in a.setting.split(","):
-        name, value = item.split("=")
-        cheap[name.strip()] = type(getattr(base.timing, name.strip()))(value)
-        ref[name.strip()] = Timing.model_fields[name.strip()].default
+    cheap, ref = _parse_setting(a.setting, base, Timing)
     field = ",".join(cheap)
     ref_value = ",".join(str(v) for v in ref.values())
     cheap_value = ",".join(str(v) for v in cheap.values())

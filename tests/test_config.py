@@ -219,6 +219,10 @@ def test_unfrozen_turbulence_is_rejected_with_one_line():
      "  flows.turbulence_sigma_mps: Input should be a finite number; allowed >= 0 and <= 30"),
     ({"timing": {"hose_substeps": 1.5}},
      "  timing.hose_substeps: Input should be a valid integer; allowed >= 1 and <= 100"),
+    ({"timing": {"wake_every_steps": 0}}, "  timing.wake_every_steps: must be >= 1 and <= 50, got 0"),
+    ({"timing": {"wake_every_steps": 51}}, "  timing.wake_every_steps: must be >= 1 and <= 50, got 51"),
+    ({"timing": {"wake_every_steps": "3"}},
+     "  timing.wake_every_steps: Input should be a valid integer; allowed >= 1 and <= 50"),
 ])
 def test_an_out_of_range_value_is_named_with_its_whole_allowed_range(raw, line):
     """pydantic names only the bound an input crossed; the error gives both, from the field."""

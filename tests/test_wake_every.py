@@ -10,7 +10,7 @@ equal to the rule between them, and closer to the exact wake than holding the la
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import aardock
@@ -22,6 +22,7 @@ from aardock.receiver.frames import dcm_body_to_ned
 from aardock.sim import build
 
 
+@settings(deadline=None)  # the first example compiles the kernel
 @given(st.floats(-50, 50), st.floats(-5, 5), st.integers(2, 20), st.data())
 def test_extrapolation_continues_a_linear_signal(a, slope, n_every, data):
     phase = data.draw(st.integers(0, n_every - 1))
@@ -113,3 +114,26 @@ def test_wake_every_steps_one_is_the_exact_model():
     for k in (0, 1, 7, 50, 100):
         assert np.array_equal([float(ds[f"wake_{a}"][k]) for a in ("north", "east", "down")],
                               _exact_receiver_wake(ds, world, k)), k
+
+
+def _short(name, **timing):
+    return aardock.load_scenario(name).with_updates(
+        timing={"duration_s": 3.0, "track_start_s": 1.0, "metrics_start_s": 1.0, **timing})
+
+
+def test_with_the_wake_off_the_interval_changes_nothing():
+    off = {"flows": {"wake": False}}
+    a = aardock.simulate(_short("case1-light", wake_every_steps=1).with_updates(**off), controller="bhosm")
+    b = aardock.simulate(_short("case1-light", wake_every_steps=7).with_updates(**off), controller="bhosm")
+    for v in a.data_vars:
+        assert np.array_equal(a[v].values, b[v].values, equal_nan=True), v
+
+
+@pytest.mark.parametrize("name", ["case2-moderate-dock", "case1-light-real"])
+def test_an_interval_flies_with_docking_and_realism_and_changes_the_run_only_a_little(name):
+    # neither world ships an interval (both are unmeasured there): it must still fly, and the
+    # drogue it tracks must stay within centimetres of the exact model's over a short run
+    runs = [aardock.simulate(_short(name, wake_every_steps=n), controller="lqr") for n in (1, 3)]
+    assert [r.attrs["status"] for r in runs] == ["completed", "completed"]
+    d = [np.stack([r[f"drogue_{a}"].values for a in ("north", "east", "down")], axis=1) for r in runs]
+    assert 0.0 < np.abs(d[1] - d[0]).max() < 0.05

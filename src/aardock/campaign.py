@@ -815,13 +815,18 @@ class _QuietOnInterrupt:
             self._previous = signal.signal(signal.SIGINT, self._on_sigint)
 
     def _on_sigint(self, signum, frame):
+        self.silence()
+        raise KeyboardInterrupt
+
+    def silence(self) -> None:
+        """Disable the loggers (again: idempotent); also called when a KeyboardInterrupt arrives
+        another way (a host that installed its own SIGINT handler), as late as that allows."""
         # each logger of theirs that has its own level or handlers (tornado.application has
         # both) logs on its own, whatever its parent's level: every one of them is disabled
         for name, log in list(logging.root.manager.loggerDict.items()):
             if isinstance(log, logging.Logger) and name.split(".")[0] in self.LOGGERS:
                 self._disabled.setdefault(name, log.disabled)
                 log.disabled = True
-        raise KeyboardInterrupt
 
     def restore(self) -> None:
         import signal
@@ -881,6 +886,9 @@ def _fly(base, disp, todo, controllers, workers, scheduler, scheduler_timeout_s,
             n_done += len(rows)
             n_failed += sum(r["status"] == "failed" for r in rows)
             bar.update(n_done, n_failed)
+    except KeyboardInterrupt:
+        quiet.silence()
+        raise
     finally:
         try:
             if client is not None:

@@ -133,7 +133,7 @@ def receiver_wind(recv_pos, C, tanker_pos, fp, gx0, gdx, gtable, wake_p, pts, wt
     Also returns the turbulence at the CG (gust6: u, v, w, p, q, r) and the wake's uniform part
     (wake_ned) for logging. Cbn: (3, 3) scratch for NED -> body; fp: ``FLOW_SWITCHES`` record.
     The wake is sampled when refresh_wake, its uniform part (NED) and rates (body) kept in row 0
-    of wake_hist (2, 6) (row 1: the sampling before); between samplings both are extrapolated
+    of wake_hist (2, 1, 6) (row 1: the sampling before); between samplings both are extrapolated
     linearly from the last two (``node_winds``, ``timing.wake_every_steps``).
     """
     sw = fp[0]

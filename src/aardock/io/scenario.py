@@ -58,8 +58,10 @@ class Timing(StrictModel):
     # 0.25 ms reference is 3.5e-4 m at 10 ms (hose benchmark); the cost is linear in substeps
     hose_substeps: StrictInt = Field(2, ge=1, le=100)
     # the tanker wake (a steady field in the tanker's frame) is evaluated at the receiver's
-    # sample points and the hose nodes every this many steps and held between; 1: every step
-    # (the exact model). A cheaper step kept only where benchmarks/sensitivity_step.py passes
+    # sample points and the hose nodes every this many steps and extrapolated linearly from the
+    # last two evaluations between; 1: every step (the exact model). Measured (docs/PERFORMANCE.md,
+    # benchmarks/sensitivity_step.py) at 3 (passes in the paper world's tracking scenarios) and 5
+    # (fails with one hose substep, and in the realistic world); other values are not measured
     wake_every_steps: StrictInt = Field(1, ge=1, le=50)
 
     @model_validator(mode="after")

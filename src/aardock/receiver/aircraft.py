@@ -186,8 +186,8 @@ AIRCRAFT_FIELDS = (
     RecordField("thrust_sl_n", (), "N", "maximum thrust at sea level"),
     RecordField("lapse_exponent", (), "1", "thrust density-lapse exponent n"),
     RecordField("sigma_rad", (), "rad", "thrust inclination to the body x axis"),
-    RecordField("cos_sigma", (), "1", "cos(sigma_rad), computed with it (once, not per call)"),
-    RecordField("sin_sigma", (), "1", "sin(sigma_rad), computed with it"),
+    RecordField("cos_sigma", (), "1", "cos(sigma_rad), set with it by aircraft_params (once, not per call)"),
+    RecordField("sin_sigma", (), "1", "sin(sigma_rad), set with it by aircraft_params"),
     RecordField("probe_body_m", (3,), "m", "probe tip in body axes"),
     RecordField("nose_body_m", (3,), "m", "nose tip in body axes"),
 ) + tuple(RecordField(n, (), _aero_units(n), f"aerodynamic coefficient {n} (App. A)") for n in AERO_NAMES) + tuple(

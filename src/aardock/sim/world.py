@@ -51,4 +51,4 @@ class World(NamedTuple):
     dock_params: np.ndarray   # docking record (``docking.phases.DOCK_PARAMS``)
     reel_params: np.ndarray   # hose reel record (``hose.reel.REEL_PARAMS``)
     nav_params: np.ndarray    # navigation filter record (``sensing.navigation.NAV_PARAMS``)
-    wake_every: int           # steps between evaluations of the tanker wake (held between; 1: every step)
+    wake_every: int           # steps between evaluations of the tanker wake (extrapolated between; 1: every step)
