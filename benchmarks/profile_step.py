@@ -21,7 +21,7 @@ import numpy as np
 from aardock.compiled import kernel
 from aardock.control.actuators import servo_step
 from aardock.control.registry import controller_init, controller_step
-from aardock.flows.total import node_winds, receiver_wind
+from aardock.flows.total import node_winds, receiver_wind, wake_schedule
 from aardock.hose.lumped import hose_step
 from aardock.receiver.atmosphere import density
 from aardock.receiver.frames import dcm_body_to_ned
@@ -51,9 +51,10 @@ def _receiver_flows(n, w, x):
     s = 0.0
     for k in range(n):
         tank[0] = w.tanker0_ned[0] + w.tanker_speed_mps * k * w.dt_s
+        refresh, first, frac = wake_schedule(k, w.wake_every)
         receiver_wind(x[0:3], C, tank, w.flow_params, w.gust_x0, w.gust_dx, w.gust_table, w.wake_params,
                       w.sample_pts, w.sample_wts, w.sample_groups, w.sample_work, Cbn, tmp3, gust6, wake,
-                      wind, wr, hist, k % w.wake_every == 0, k == 0, (k % w.wake_every) / w.wake_every)
+                      wind, wr, hist, refresh, first, frac)
         s += wind[0]
     return s
 
@@ -68,9 +69,10 @@ def _node_flows(n, w, x, hpos):
     s = 0.0
     hist = np.zeros((2, hpos.shape[0], 3))
     for k in range(n):
+        refresh, first, frac = wake_schedule(k, w.wake_every)
         node_winds(hpos, tank, x[0:3], C, w.ac_true.nose_body_m, 200.0, w.flow_params, w.gust_x0, w.gust_dx,
-                   w.gust_table, w.wake_params, w.bow_params, tmp6, tmp3, out, hist, k % w.wake_every == 0, k == 0,
-                   (k % w.wake_every) / w.wake_every)
+                   w.gust_table, w.wake_params, w.bow_params, tmp6, tmp3, out, hist, refresh,
+                   first, frac)
         s += out[-1, 0]
     return s
 

@@ -57,6 +57,7 @@ import logging
 import math
 import os
 import re
+import signal
 import socket
 import struct
 import sys
@@ -673,7 +674,6 @@ def connect_scheduler(address: str, timeout_s: float):
 def _client(workers: int, scheduler: str | None, timeout_s: float):
     if scheduler:
         return connect_scheduler(scheduler, timeout_s), None
-    import signal
     import warnings
 
     from dask.distributed import Client, LocalCluster
@@ -806,8 +806,6 @@ class _QuietOnInterrupt:
     LOGGERS = ("distributed", "tornado")
 
     def __init__(self):
-        import signal
-
         self._disabled: dict = {}
         self._previous = None
         if (threading.current_thread() is threading.main_thread()
@@ -829,8 +827,6 @@ class _QuietOnInterrupt:
                 log.disabled = True
 
     def restore(self) -> None:
-        import signal
-
         if self._previous is not None:
             signal.signal(signal.SIGINT, self._previous)
             self._previous = None

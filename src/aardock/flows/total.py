@@ -56,6 +56,16 @@ def without_turbulence(fp: np.ndarray) -> np.ndarray:
 
 
 @kernel
+def wake_schedule(k, every):
+    """(refresh, first, frac) of step k for a wake evaluated every ``every`` steps: evaluate at
+    this step, it is the first evaluation (k = 0), and the fraction of the interval since the
+    last one (0 at an evaluation): the three last arguments of ``node_winds`` and
+    ``receiver_wind``."""
+    phase = k % every
+    return phase == 0, k == 0, phase / every
+
+
+@kernel
 def wake_extrapolated(latest, before, frac):
     """The wake between its evaluations: the line through the last two, latest + frac (latest -
     before), frac = steps since the latest / steps between evaluations, in [0, 1). Second-order

@@ -133,7 +133,7 @@ def plant_rhs_at(x, u, wind_ned, wind_rates, rho, t_max, g, ac, xdot):
 def plant_rk4_step(x, u, wind_ned, wind_rates, rho, g, ac, dt, work):
     """Advance x in place by one classical RK4 step of size dt (inputs held), renormalising q.
 
-    work: float64 scratch of at least 5*13 + 24 entries.
+    work: float64 scratch of at least 5*13 entries (``PLANT_WORK`` keeps 24 more, unused).
     """
     k1 = work[0:13]
     k2 = work[13:26]

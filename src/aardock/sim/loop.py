@@ -31,7 +31,7 @@ from ..control.actuators import servo_step
 from ..control.registry import controller_init, controller_step
 from ..docking.contact import coupling_geometry, hose_shape, probe_velocity
 from ..docking.phases import phase_step
-from ..flows.total import node_winds, receiver_wind
+from ..flows.total import node_winds, receiver_wind, wake_schedule
 from ..hose.lumped import hose_step, hose_step_ext, hose_tensions
 from ..receiver.atmosphere import density
 from ..receiver.flightpath import FLIGHT_STATE, flight_state_from, flight_state_vector
@@ -160,16 +160,15 @@ def run_loop(w, n_steps, control_on, ac_model, cp, cstate, cout, sp, ring, noise
                         + C[i, 2] * probe_body[2])
         if dock_on:
             probe_velocity(x, C, probe_body, d.tip_vel)
-        wake_phase = k % w.wake_every
-        wake_frac = wake_phase / w.wake_every
+        refresh_wake, first_wake, wake_frac = wake_schedule(k, w.wake_every)
         receiver_wind(x_pos, C, tank, flow_params, w.gust_x0, w.gust_dx, gust_table,
                       wake_params, sample_pts, sample_wts, sample_groups, sample_work,
-                      Cbn, tmp3, gust6, wake_ned, wind, wrates, wake_recv, wake_phase == 0, k == 0,
+                      Cbn, tmp3, gust6, wake_ned, wind, wrates, wake_recv, refresh_wake, first_wake,
                       wake_frac)
         flight_state_from(x, wind, C, fs)
         node_winds(hpos, tank, x_pos, C, nose_body, fs.airspeed, flow_params, w.gust_x0,
                    w.gust_dx, gust_table, wake_params, bow_params, tmp6, tmp3, wnodes,
-                   wake_nodes, wake_phase == 0, k == 0, wake_frac)
+                   wake_nodes, refresh_wake, first_wake, wake_frac)
         for i in range(3):
             rel[i] = hpos[nn - 1, i] - probe[i]
         e_y = -rel[1]
