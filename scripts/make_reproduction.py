@@ -294,22 +294,66 @@ def targets_section(cmp: dict) -> list[str]:
     return L
 
 
+ABLATION_DOCK_RUNS = 200  # the breakaway ablation: the first runs (same seeds) of section 10's
+
+
+def docking_campaigns(runs: int, workers: int) -> dict:
+    """Section 10: every controller with its world's tuned set (section 9) in each docking
+    scenario, on the held-out seeds (campaign seed 2026), with the breakaway as shipped
+    ("hold"), and as an ablation its first ABLATION_DOCK_RUNS runs with the receiver tracking
+    the drogue while it opens ("track"). Returns {(scenario, breakaway): {"controllers":
+    {name: summary with "diverged_after_capture", and "ablation": (captured, diverged, runs)
+    over the ablation's runs}}}."""
+    from aardock.campaign import read_table, run_campaign
+    from aardock.io.scenario import load_scenario
+
+    out = {}
+    for sname in DOCK_SCENARIOS:
+        world = "realistic" if sname.endswith("-real") else "paper"
+        for breakaway in ("hold", "track"):
+            row = {}
+            n = runs if breakaway == "hold" else min(runs, ABLATION_DOCK_RUNS)
+            for c in COMPARED:
+                ctrl = _tuned_controller(world, c)
+                scn = load_scenario(sname).with_updates(name=f"{sname}-{c}-tuned-{breakaway}",
+                                                        docking={"breakaway": breakaway},
+                                                        **({"controller": ctrl} if ctrl else {}))
+                res = run_campaign(scn, n, (c,), workers=workers, seed=EVAL_SEED, batch=20, progress=False,
+                                   out_dir=ROOT / "build" / "docking" / f"{sname}-{c}-{breakaway}", force=True,
+                                   mode="dock")
+                t = read_table(Path(res["table"]).parent)
+                div, cap = t["diverged"].astype(bool), t["captured"].astype(bool)
+                first = (t["run_id"] < min(runs, ABLATION_DOCK_RUNS)).to_numpy()
+                row[c] = res["controllers"][c] | {
+                    "diverged_after_capture": int((div & cap).sum()),
+                    "ablation": (int(cap[first].sum()), int(div[first].sum()), int(first.sum()))}
+            out[(sname, breakaway)] = {"controllers": row}
+    return out
+
+
 def docking_section(camps: dict, runs: int) -> list[str]:
     """Section 10: the docking event (pre-contact, closure at 1.5 m/s, contact, capture or miss,
-    breakaway and retry), capture rates per attempt and within the attempts."""
+    breakaway and retry), capture rates per attempt and within the attempts, and the breakaway
+    ablation (``docking_campaigns``)."""
     L = ["## 10. The docking event: capture rates (not measured in the paper)", "",
          f"`case1-light-dock` and `case2-moderate-dock` (paper's world) and their realistic variants "
-         "`*-dock-real` (the cases' turbulence, the shipped gains of each controller, no tuning), "
+         "`*-dock-real` (the cases' turbulence), each controller with its world's tuned set of section 9 "
+         "(the realistic world's for `*-dock-real`: the paper's gains diverge there, section 8), "
          f"{runs} runs per controller, campaign seed "
          f"{EVAL_SEED}, `aardock campaign ... --mode dock`. A run closes on the drogue from the "
          "pre-contact station at the commanded closing speed; contact at the coupling plane is a "
          "capture inside the capture radius, a miss otherwise; a miss or an abort is followed by a "
-         "breakaway and another attempt, up to the scenario's attempts (3). Wilson 95 % intervals; "
-         "the radial miss is over every contact.", "",
+         "breakaway and another attempt, up to the scenario's attempts (3). While it opens the "
+         "receiver holds the y-z it had when the breakaway began (`docking.breakaway = \"hold\"`). "
+         "Wilson 95 % intervals; the radial miss is over every contact. Diverged: of all runs; "
+         "after capture: of those, the runs that had captured (for example the hose and coupling "
+         "overloaded, beyond 40 kN, when the receiver falls back beyond the reel's full trail).", "",
          "| scenario | controller | captured within the attempts | first attempt | miss median (m) | "
          "miss p95 (m) | time to capture median (s) | peak hose tension max (N) | max hose slack max (m) "
-         "| diverged |", "|---|---|---|---|---|---|---|---|---|---|"]
-    for c, camp in camps.items():
+         "| diverged | after capture |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for (c, breakaway), camp in camps.items():
+        if breakaway != "hold":
+            continue
         for k, s in camp["controllers"].items():
             w, w1 = s["capture_rate_wilson95"], s["capture_rate_first_attempt_wilson95"]
             L.append(f"| {c} | {k} | {s['capture_rate']:.3f} ({s['captures']}/{s['evaluated']}) "
@@ -317,9 +361,28 @@ def docking_section(camps: dict, runs: int) -> list[str]:
                      f"{w1[1]:.3f}] | {fmt(s['miss_median_m'])} | {fmt(s['miss_p95_m'])} | "
                      f"{fmt(s['time_to_capture_median_s'], '{:.2f}')} | "
                      f"{fmt(s['peak_hose_tension_max_N'], '{:.0f}')} | "
-                     f"{fmt(s['max_hose_slack_max_m'])} | {s['diverged']} |")
+                     f"{fmt(s['max_hose_slack_max_m'])} | {s['diverged']} | {s['diverged_after_capture']} |")
+    from aardock.campaign import wilson_interval
+
+    n_abl = min(runs, ABLATION_DOCK_RUNS)
+    L += ["", "### The breakaway: hold the y-z, or keep tracking the drogue (ablation)", "",
+          f"The first {n_abl} runs above (the same seeds) again with `docking.breakaway = \"track\"`: while "
+          "it opens the receiver keeps following the drogue, nose alongside it, where the strike and the "
+          "receiver's own bow wave set the drogue swinging.", "",
+          "| scenario | controller | captured, hold | captured, track | diverged, hold | diverged, track |",
+          "|---|---|---|---|---|---|"]
+    for (c, breakaway), camp in camps.items():
+        if breakaway != "hold" or (c, "track") not in camps:
+            continue
+        for k, s in camp["controllers"].items():
+            t = camps[(c, "track")]["controllers"][k]
+            cap_h, div_h, n_h = s["ablation"]
+            cap_t, div_t, n_t = t["ablation"]
+            wh, wt = wilson_interval(cap_h, n_h), wilson_interval(cap_t, n_t)
+            L.append(f"| {c} | {k} | {cap_h}/{n_h} [{wh[0]:.3f}, {wh[1]:.3f}] | "
+                     f"{cap_t}/{n_t} [{wt[0]:.3f}, {wt[1]:.3f}] | {div_h} | {div_t} |")
     L += ["", "Miss scatter at the coupling plane (capture and canopy radii marked): "
-          "`build/docking/<scenario>/miss_scatter.png` after a regeneration.", ""]
+          "`build/docking/<scenario>-<controller>-hold/miss_scatter.png` after a regeneration.", ""]
     return L
 
 
@@ -422,9 +485,7 @@ def main():
         calm[label] = {k: metrics_of(simulate(scn, k, log=False)) for k in ("bhosm", "flc")}
     ablation = realism_ablation(still_paper)
     comparison = compare_tuned(a.compare_runs, a.workers, still_paper)
-    docking = {c: run_campaign(c, a.dock_runs, COMPARED, workers=a.workers, seed=EVAL_SEED, batch=20,
-                               progress=False, out_dir=ROOT / "build" / "docking" / c, force=True, mode="dock")
-               for c in DOCK_SCENARIOS}
+    docking = docking_campaigns(a.dock_runs, a.workers)
     elapsed = time.perf_counter() - t_start
 
     L = ["# Reproduction of Su et al. (2018) with aardock", "",

@@ -184,3 +184,32 @@ def test_docking_off_leaves_the_phase_log_empty():
 
 def test_attempt_record_is_named():
     assert {"outcome", "miss_m", "closure_mps", "t_contact", "angle_rad"} <= set(ATTEMPT.names)
+
+
+def _breakaway_target(res):
+    """The y-z the controller was steering the CG to in each breakaway step: the measured CG
+    minus BHOSM's logged position errors (the paper's world: measurement = truth), and the
+    CG's own y-z there."""
+    L, C = res.log[: res.rows], res.controller_log[: res.rows]
+    m = L["dock_phase"] == PH_BREAKAWAY
+    target = np.stack([L["x"][:, 1] - C["err_y"], L["x"][:, 2] - C["err_z"]], axis=1)
+    return target[m], L["x"][m, 1:3]
+
+
+def test_breakaway_holds_the_yz_where_it_began(offset):
+    target, cg = _breakaway_target(offset)
+    assert len(target) > 100  # the breakaways are flown
+    # one held station per breakaway: the command moves only by what the CG moves in one step
+    # (the log's state is the step's end, the controller's its start), not with the drogue
+    assert np.ptp(target[:, 0]) < 0.01 and np.ptp(target[:, 1]) < 0.05
+    assert np.ptp(cg[:, 0]) < 0.1
+
+
+def test_breakaway_tracking_the_drogue_is_the_ablation(offset):
+    track = _dock(duration=70.0, aim_offset_m=(0.45, 0.0), arm_radius_m=1.0, abort_radius_m=1.5,
+                  breakaway="track")
+    target, cg = _breakaway_target(track)
+    held, _ = _breakaway_target(offset)
+    # the command follows the drogue, which the receiver's bow wave pushes while the nose is
+    # alongside: metres of lateral excursion in still air, where the held station has millimetres
+    assert np.ptp(target[:, 0]) > 10 * np.ptp(held[:, 0]) and np.ptp(cg[:, 0]) > 1.0

@@ -12,8 +12,10 @@ Phases (``DOCK_STATE.phase``)::
 The machine commands the receiver only through the references its controller already follows
 (``control.registry.controller_step``): the ground-speed reference vk_ref and, after capture,
 the y-z station (tracking off: the receiver holds the y-z it had at contact, formation on the
-tanker with the drogue on its probe). Along track, with d the measured distance of the probe
-behind the drogue (relative navigation, north):
+tanker with the drogue on its probe). During a breakaway (``breakaway_hold`` = 1) the same:
+tracking off, the y-z held where the breakaway began, until back at the pre-contact distance.
+Along track, with d the measured distance of the probe behind the drogue (relative
+navigation, north):
 
     PRECONTACT, DONE: vk_ref = V_t + clip(k_d (d - d_pre), -v_d, v_d)   (P law, saturated)
     CLOSURE:          vk_ref = V_t + v_close
@@ -59,6 +61,8 @@ DOCK_PARAM_FIELDS = (
     Field("attempts_max", (), "1", "attempts K", "i8"),
     Field("closure_mps", (), "m/s", "closing speed v_close"),
     Field("opening_mps", (), "m/s", "opening speed v_open of a breakaway"),
+    Field("breakaway_hold", (), "1", "1: hold the y-z of the breakaway's start while opening; 0: track the drogue",
+          "i8"),
     Field("precontact_m", (), "m", "pre-contact distance d_pre behind the drogue"),
     Field("precontact_tol_m", (), "m", "pre-contact distance tolerance to arm"),
     Field("stabilise_s", (), "s", "time stable at pre-contact before closing"),

@@ -13,6 +13,8 @@ behind the drogue with the probe in line, then close at no more than 5 kt (2.572
 
 from __future__ import annotations
 
+from typing import Literal
+
 from pydantic import Field, StrictInt, model_validator
 
 from ..io.strict import StrictModel
@@ -32,7 +34,12 @@ class Docking(StrictModel):
     ``stabilise_s`` (and tracking has started, ``timing.track_start_s``); it closes at
     ``closure_mps`` (ATP-56: at most 5 kt) and breaks away (``abort_radius_m``) if the y-z
     error grows beyond the abort bound. After a miss or an abort it opens at ``opening_mps``
-    back to the pre-contact station. Along track the phase machine commands the ground-speed
+    back to the pre-contact station. ``breakaway``: what the receiver does laterally while it
+    opens: "hold" (default) keeps the y-z it had when the breakaway began (relative to the
+    tanker, tracking off, as after a capture) until it is back at the pre-contact distance,
+    then tracks the drogue again; "track" keeps following the drogue's y-z, nose alongside a
+    drogue that the strike and the bow wave set swinging (measured in docs/ABLATIONS.md).
+    Along track the phase machine commands the ground-speed
     reference: V_tanker + clip(along_gain_per_s (d - d_pre), +-along_speed_max_mps) at
     pre-contact. After capture the receiver pushes the drogue ``push_m`` forward (the
     refuelling position). ``reel``: a reel data file (``data/reel``) or "none" (fixed length).
@@ -44,6 +51,7 @@ class Docking(StrictModel):
     attempts: StrictInt = Field(3, ge=1, le=MAX_ATTEMPTS)
     closure_mps: float = Field(1.5, gt=0, le=ATP56_MAX_CLOSURE_MPS, **_F)
     opening_mps: float = Field(1.0, gt=0, le=5.0, **_F)
+    breakaway: Literal["hold", "track"] = "hold"
     precontact_m: float = Field(3.8, ge=1.0, le=20.0, **_F)
     precontact_tolerance_m: float = Field(0.3, gt=0, le=5.0, **_F)
     stabilise_s: float = Field(3.0, ge=0, le=120.0, **_F)

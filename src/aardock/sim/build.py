@@ -247,6 +247,7 @@ def dock_params(scn: Scenario, hspec) -> np.ndarray:
     p["attempts_max"] = d.attempts
     p["closure_mps"] = d.closure_mps
     p["opening_mps"] = d.opening_mps
+    p["breakaway_hold"] = 1 if d.breakaway == "hold" else 0
     p["precontact_m"] = d.precontact_m
     p["precontact_tol_m"] = d.precontact_tolerance_m
     p["stabilise_s"] = d.stabilise_s

@@ -30,7 +30,7 @@ from ..compiled import OPTIONS, kernel
 from ..control.actuators import servo_step
 from ..control.registry import controller_init, controller_step
 from ..docking.contact import coupling_geometry, hose_shape, probe_velocity
-from ..docking.phases import phase_step
+from ..docking.phases import PH_BREAKAWAY, phase_step
 from ..flows.total import node_winds, receiver_wind, wake_schedule
 from ..hose.lumped import hose_step, hose_step_ext, hose_tensions
 from ..receiver.atmosphere import density
@@ -195,14 +195,18 @@ def run_loop(w, n_steps, control_on, ac_model, cp, cstate, cout, sp, ring, noise
                 d.s = s_cp
                 mr = meas_c[0].drogue_rel_ned
                 was = d.captured
+                was_phase = d.phase
                 vk_ref = phase_step(dp, d, attempts, t, dt, tracking, mr[0],
                                     np.sqrt(mr[1] * mr[1] + mr[2] * mr[2]), C, probe[0] - tank[0], V_t)
-                if d.captured == 1 and was == 0:  # capture: hold the y-z of the contact
+                opening = dp.breakaway_hold == 1 and d.phase == PH_BREAKAWAY
+                if (d.captured == 1 and was == 0) or (opening and was_phase != PH_BREAKAWAY):
+                    # capture, or the start of a breakaway: hold the y-z of this moment
                     d.station[0] = meas_c[0].position_ned[1]
                     d.station[1] = meas_c[0].position_ned[2]
                     station[0], station[1] = d.station[0], d.station[1]
+                if d.captured == 1 and was == 0:
                     d.slack_ref_m, d.deflection_ref_m = hose_shape(hpos, d.reel_length_m)
-                if d.captured == 1:
+                if d.captured == 1 or opening:
                     tracking = False
             if k % w.control_every == 0:
                 controller_step(cp[0], cstate[0], meas_c[0], u_act, tracking, station,
