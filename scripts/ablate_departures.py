@@ -58,6 +58,7 @@ REAL_VARIANTS = (
     ("tuned (command filter off)", {}),
     ("tuned + command filter", {"command_filter": True}),
     ("tuned, drogue rate from the TD (the paper)", {"drogue_rate": "td"}),
+    ("tuned, drogue rate fed forward in full (eq 14, weight 1)", {"drogue_rate_weight": 1.0}),
 )
 
 
@@ -209,7 +210,8 @@ def main():
               "command position and rate from the navigation filter), with `command_filter` on "
               "(magnitude- and rate-limited surface commands with Farrell's compensating signals), and "
               "with `drogue_rate = \"td\"` (the paper: Han's TD differentiates the filtered drogue "
-              "position).", "",
+              "position), and with the drogue command's rate fed forward in full in eq 14 "
+              "(`drogue_rate_weight = 1`, the paper; the tuned weight is in the tuned file).", "",
               "| variant | case | success | median R_max (m) | diverged | worse / better than tuned | p |",
               "|---|---|---|---|---|---|---|"]
     for c in REAL_CASES:

@@ -29,6 +29,14 @@ TUNED = "case2-moderate-real-bhosm-tuned"
 R0 = 0.3
 IDEAL_SENSOR = {"noise": [0.0, 0.0, 0.0], "bias": [0.0, 0.0, 0.0], "bias_walk": [0.0, 0.0, 0.0],
                 "delay_s": 0.0, "rate_hz": None, "lag_s": [0.0, 0.0, 0.0]}
+
+
+def _course_observer_bw(w: float) -> dict:
+    """Updates that set the boundary-layer bandwidth of the flight-path loop's observers (X2 =
+    [chi, gamma]) to w rad/s, the others as the tuned set has them (case2-moderate's 40)."""
+    return {"controller": {"gains": {"observer_bw": [0.0, 0.0, w, 40.0, 0.0]}}}
+
+
 # (label, scenario updates)
 VARIANTS = (
     ("all realism (the realistic world)", {}),
@@ -58,7 +66,15 @@ VARIANTS = (
     ("INS velocity latency 0.04 s", {"sensors": {"ins_velocity": {"delay_s": 0.04}}}),
     ("INS velocity latency 0.06 s", {"sensors": {"ins_velocity": {"delay_s": 0.06}}}),
     ("INS velocity latency 0.1 s", {"sensors": {"ins_velocity": {"delay_s": 0.1}}}),
+    # design changes, not ideal parts: realistic-world results of another design
+    ("course-loop observer bandwidth 20 rad/s (tuned: 40)", _course_observer_bw(20.0)),
+    ("course-loop observer bandwidth 10 rad/s", _course_observer_bw(10.0)),
+    ("course-loop observer bandwidth 5 rad/s", _course_observer_bw(5.0)),
+    ("drogue rate fed forward in full (eq 14, weight 1)", {"controller": {"gains": {"drogue_rate_weight": 1.0}}}),
+    ("navigation filter drogue acceleration density x0.1", {"navigation": {"drogue_accel_psd": 0.1}}),
+    ("navigation filter drogue acceleration density x0.01", {"navigation": {"drogue_accel_psd": 0.01}}),
 )
+CALM = "still-air-real"
 
 
 def _job(args):
@@ -77,6 +93,28 @@ def _job(args):
         R.append(float(m["R_max_m"]) if not m["diverged"] else math.inf)
         pp.append(float(m["aileron_pp_deg"]) if not m["diverged"] else math.inf)  # a diverged run: no activity figure
     return case, label, np.array(R), np.array(pp)
+
+
+def _calm(args):
+    """One calm-air run (``still-air-real``, its own seed) of a variant, full log: the aileron's
+    peak to peak over the metrics window (30-100 s, with the move onto the drogue at 30 s) and
+    over 60-100 s, and the bank command's (mu*, eq 8) over 60-100 s [deg]."""
+    label, updates = args
+    import aardock
+    from aardock.io.scenario import load_scenario
+
+    ctrl = load_scenario(TUNED).model_dump(exclude_unset=True)["controller"]
+    scn = load_scenario(CALM).with_updates(controller=ctrl)
+    if updates:
+        scn = scn.with_updates(**updates)
+    ds = aardock.simulate(scn, "bhosm")
+    if ds.attrs.get("diverged"):
+        return label, (math.inf, math.inf, math.inf)
+    t = ds["time"].values
+    win, late = t >= scn.timing.metrics_start_s, t >= 60.0
+    pp = [math.degrees(float(np.ptp(ds[v].values[m]))) for v, m in
+          (("aileron", win), ("aileron", late), ("cmd_mu", late))]
+    return label, tuple(pp)
 
 
 def _demand(case: str) -> dict:
@@ -118,6 +156,7 @@ def main():
     jobs = [(c, lab, upd, a.seeds) for c in CASES for lab, upd in VARIANTS]
     with process_pool(a.workers) as ex:
         res = {(c, lab): (r, pp) for c, lab, r, pp in ex.map(_job, jobs)}
+        calm = dict(ex.map(_calm, list(VARIANTS)))
     lines = ["# What limits BHOSM in the realistic world (`scripts/realistic_limits.py`)", "",
              "Generated; do not edit by hand. The tuned realistic BHOSM "
              f"(`{TUNED}`'s controller section) over turbulence seeds {SEED0}..{SEED0 + a.seeds - 1}; "
@@ -125,10 +164,20 @@ def main():
              "velocity's latency, the cited 0.02 s, to 0 and beyond), so only the first row is a "
              f"realistic-world result. Success: R <= {R0} m over the metrics window, no divergence "
              "(Wilson 95 %). A diverged run counts as infinite R_max and aileron peak to peak in the "
-             "medians.", "",
+             "medians. The last rows are not ideal parts but other designs, flown in the realistic world: "
+             "a slower boundary layer of the course-loop observer (the flight-path loop X2 = [chi, gamma], "
+             "whose estimate enters the bank command), the drogue command's rate fed forward in full "
+             "(the paper's eq 14; the tuned set's weight is in its file) and a smoother drogue estimate "
+             "of the navigation "
+             f"filter (shared by every controller). Calm air: one run of `{CALM}` (no turbulence; wake and "
+             "bow wave on), the aileron's peak to peak over the metrics window (30-100 s, with the move "
+             "onto the drogue at 30 s) and over 60-100 s, and the bank command mu* = atan(t1*/t2*)'s over "
+             "60-100 s (the target asked of BHOSM is an aileron peak to peak of 0.5 deg over 30-100 s).", "",
              "| variant | " + " | ".join(f"{c} success | {c} median R_max (m) | {c} median aileron p-p (deg)"
-                                        for c in CASES) + " |",
-             "|---|" + "---|---|---|" * len(CASES)]
+                                        for c in CASES)
+             + " | calm aileron p-p 30-100 s (deg) | calm aileron p-p 60-100 s (deg) | calm bank command p-p "
+             "60-100 s (deg) |",
+             "|---|" + "---|---|---|" * len(CASES) + "---|---|---|"]
     for lab, _ in VARIANTS:
         cells = []
         for c in CASES:
@@ -136,6 +185,7 @@ def main():
             ok = int(np.sum(r <= R0))
             lo, hi = wilson_interval(ok, len(r))
             cells.append(f"{ok}/{len(r)} [{lo:.2f}, {hi:.2f}] | {np.median(r):.3f} | {np.median(pp):.1f}")
+        cells += [f"{v:.2f}" for v in calm[lab]]
         lines.append(f"| {lab} | " + " | ".join(cells) + " |")
     lines += ["", "## What the drogue demands (one run per case, seed "
               f"{SEED0}, full log)", "",
@@ -150,7 +200,8 @@ def main():
         d = _demand(c)
         lines.append(f"| {c} | {d['drogue_lateral']:.2f} | {d['receiver_lateral']:.2f} | "
                      f"{d['drogue_vertical']:.2f} | {d['receiver_vertical']:.2f} |")
-    lines += ["", f"{len(jobs) * a.seeds} runs in {time.perf_counter() - t0:.0f} s on {a.workers} processes.", ""]
+    n_runs = len(jobs) * a.seeds + len(VARIANTS)
+    lines += ["", f"{n_runs} runs in {time.perf_counter() - t0:.0f} s on {a.workers} processes.", ""]
     emit(lines, "REALISTIC-LIMITS.md", a.write)
 
 

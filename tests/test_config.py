@@ -285,3 +285,37 @@ def test_scenarios_stay_hashable_with_coefficient_scales():
     a = validate_scenario({"dispersion": {"aero_coefficient_scale": {"cLa": 0.85, "cma": 1.2}}})
     b = validate_scenario({"dispersion": {"aero_coefficient_scale": {"cma": 1.2, "cLa": 0.85}}})
     assert a == b and hash(a) == hash(b) and len({a, b, Scenario()}) == 2
+
+
+def test_controller_from_takes_another_scenarios_whole_controller_table(tmp_path):
+    tuned = load_scenario("case2-moderate-real-lqr-tuned")
+    p = _w(tmp_path / "dock.toml", 'base = "case1-light-dock-real"\n'
+           'controller_from = "case2-moderate-real-lqr-tuned"\nname = "dock-lqr"\n')
+    scn = load_scenario(str(p))
+    assert scn.controller == tuned.controller
+    base = load_scenario("case1-light-dock-real")
+    assert scn.docking == base.docking and scn.flows == base.flows and scn.name == "dock-lqr"
+    assert scn.controller != base.controller  # the base's own (paper-world) gains are gone
+    # this file's own [controller] keys merge over the taken table
+    q = _w(tmp_path / "dock2.toml", 'base = "case1-light-dock-real"\n'
+           'controller_from = "case2-moderate-real-lqr-tuned"\n[controller.lqr]\nposition_m = 0.9\n')
+    s2 = load_scenario(str(q))
+    assert s2.controller.lqr.position_m == 0.9
+    assert s2.controller.lqr.rate_dps == tuned.controller.lqr.rate_dps
+    # without a base: the other scenario's controller, defaults elsewhere
+    r = _w(tmp_path / "nobase.toml", 'controller_from = "case2-moderate-real-lqr-tuned"\nname = "x"\n'
+           '[navigation]\nfilter = "kalman"\n')  # (its drogue rate comes from the filter)
+    assert load_scenario(str(r)).controller == tuned.controller
+
+
+@pytest.mark.parametrize("value, expected", [
+    ('"nothere"', "controller_from = 'nothere'"),
+    ("3", "controller_from must be a scenario name"),
+    ('"loop.toml"', "cycle"),
+])
+def test_bad_controller_from_is_a_one_line_error_naming_it(tmp_path, value, expected):
+    p = _w(tmp_path / "loop.toml", f'base = "case1-light"\ncontroller_from = {value}\n')
+    with pytest.raises(ValueError) as info:
+        load_scenario(str(p))
+    msg = str(info.value)
+    assert "\n" not in msg and expected in msg

@@ -89,3 +89,24 @@ def test_the_loop_takes_the_filter_rate_while_tracking_and_nothing_changes_befor
         x, y = a.column(name), b.column(name)
         assert np.array_equal(x[before], y[before]), name
     assert np.max(np.abs(a.column("cmd_chi")[after] - b.column("cmd_chi")[after])) > 1e-6
+
+
+def _u_act(w, r1):
+    from aardock.sim import simulate
+
+    # case2-moderate: drogue rate from the TD, loop errors against the raw commands; no
+    # acceleration or jerk fed forward, so the TD's speed factor r1 reaches the law only
+    # through the rate it estimates
+    scn = load_scenario("case2-moderate").with_updates(
+        timing={"duration_s": 40.0},
+        controller={"gains": {"ref_order": 0, "drogue_rate_weight": w, "r1": r1}})
+    return simulate(scn, "bhosm").column("u_act")
+
+
+def test_the_rate_weight_scales_the_drogue_rate_out_of_the_law():
+    """With the weight at 0 the drogue command's rate is gone from eq 14 (and from the model
+    derivative of nu1): a run no longer depends on how the TD estimates it (r1) and is bitwise
+    the same for two r1; at 1 (the paper) and in between it does."""
+    assert np.array_equal(_u_act(0.0, 20.0), _u_act(0.0, 5.0))
+    for w in (1.0, 0.5):
+        assert float(np.max(np.abs(_u_act(w, 20.0) - _u_act(w, 5.0)))) > 1e-4

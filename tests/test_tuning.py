@@ -26,13 +26,19 @@ def test_every_shipped_controller_declares_its_free_gains():
     # the flight-path and attitude observers have boundary layers in case1-light: their Gamma
     # stays fixed (a budget choice, measured: aardock.tuning's docstring)
     observers = {"Gamma_vk", "Gamma1", "Gamma4"}
-    assert {f for _, f in free_gains(scn, "flc")} == {"H1", "H2", "H3", "H4", "H_vk", "ref_order"} | observers
+    assert {f for _, f in free_gains(scn, "flc")} == (
+        {"H1", "H2", "H3", "H4", "H_vk", "ref_order", "drogue_rate_weight"} | observers)
     # BHOSM's rate law is super-twisting, with no linear gain: H4 is not one of its gains
     assert {f for _, f in free_gains(scn, "bhosm")} == (
-        {"H1", "H2", "H3", "H_vk", "ref_order", "st_L", "st_boundary_radps"} | observers)
+        {"H1", "H2", "H3", "H_vk", "ref_order", "st_L", "st_boundary_radps", "drogue_rate_weight"} | observers)
     assert ("gains", "st_boundary_radps") in free_gains(scn, "bhosm")
-    # an integer (structural) field is searched over its whole validated range
+    # an integer (structural) field is searched over its whole validated range, and so is a
+    # weight bounded to [0, 1]
     assert _bounds(scn, "gains", "ref_order")[1:] == (0.0, 2.0)
+    assert _bounds(scn, "gains", "drogue_rate_weight")[1:] == (0.0, 1.0)
+    # ADRC flies the same eq-14 feedforward; LQR has none
+    assert ("gains", "drogue_rate_weight") in free_gains(scn, "adrc")
+    assert not any(f == "drogue_rate_weight" for _, f in free_gains(scn, "lqr"))
 
 
 def _moved_runs_change(scn, controller, section, field, values, base):
@@ -221,7 +227,7 @@ def test_adrc_tunes_its_loop_bandwidths_not_only_the_observer_ratio():
     scn = load_scenario("case1-light")
     g = scn.controller.gains
     keys = free_gains(scn, "adrc")
-    assert [f for _, f in keys] == ["wc_vk", "wc1", "wc2", "wc3", "wc4", "wo_ratio"]
+    assert [f for _, f in keys] == ["wc_vk", "wc1", "wc2", "wc3", "wc4", "wo_ratio", "drogue_rate_weight"]
     assert _bounds(scn, "adrc", "wc4")[0] == g.H4 and _bounds(scn, "adrc", "wc_vk")[0] == g.H_vk
     assert _bounds(scn.with_updates(controller={"adrc": {"wc2": 3.0}}), "adrc", "wc2")[0] == 3.0
 

@@ -13,7 +13,17 @@ Procedure (the same for every controller, in code so that nobody tunes one by ha
      BHOSM's rate law has no linear gain, so H4 is not one of its gains: a free gain that
      changes nothing only thins the optimiser's budget (``test_tuning`` flies each free gain
      changed alone and requires the run to change);
-   - LQR: every field of ``[controller.lqr]``; ADRC: every numeric field of ``[controller.adrc]``.
+   - LQR: every field of ``[controller.lqr]``; ADRC: every numeric field of ``[controller.adrc]``;
+   - BHOSM, FLC and ADRC (the three fly the cascade's eq-12 command and eq-14 position loop):
+     the weight of the drogue command's rate fed forward in eq 14, ``drogue_rate_weight``
+     (1: the paper). LQR feeds forward no drogue rate: it regulates the probe error with
+     integral action. Measured before it was free, with the realistic BHOSM set then shipped
+     (tuned with the weight fixed at 1; turbulence seeds 6000-6099): weight 1, 0.5, 0 docked 88, 99, 100 of 100
+     case1-light-real runs and 0, 2, 4 of 100 case2-moderate-real runs (median R_max 0.518,
+     0.375, 0.382 m), while in the paper's world (case2-moderate's gains) they docked 79, 84,
+     53 of 100 case2-moderate runs: with the navigation filter's estimate the feedforward
+     brings more noise and lag than tracking, with the TD's of a noise-free measurement it
+     helps, so it is the tuner's to choose in each world.
 
    The Gamma of an observer with a boundary layer (``observer_bw`` > 0; in the shipped cases
    the flight-path and attitude observers, 40 rad/s) is not free, and this is a choice of
@@ -32,7 +42,8 @@ Procedure (the same for every controller, in code so that nobody tunes one by ha
 2. **Search space.** Each free gain g is searched on a log scale over [g0 / 4, 4 g0] around its
    value g0 in the starting scenario, clipped to the field's own validation bounds: the same
    relative range for every controller. An integer field (a structural choice such as
-   ref_order) is searched over its whole validated range.
+   ref_order) is searched over its whole validated range, and so is a weight bounded to
+   [0, 1] (``drogue_rate_weight``), on a linear scale.
 3. **Optimiser and budget.** Optuna's CMA-ES sampler (``optuna.samplers.CmaEsSampler``, a
    well-kept library, seeded), the starting scenario's gains enqueued as the first trial, the
    same number of trials (the budget) for every controller.
@@ -101,7 +112,10 @@ W_ACTIVITY = 0.1
 
 # (section path, field) of each controller's free gains; "lqr" and "adrc": every field
 _OBSERVER_GAINS = ("Gamma_vk", "Gamma1", "Gamma2", "Gamma3", "Gamma4")  # observer_bw's order
-_CASCADE = [("gains", n) for n in ("H1", "H2", "H3", "H_vk", "ref_order") + _OBSERVER_GAINS]
+_CASCADE = [("gains", n) for n in ("H1", "H2", "H3", "H_vk", "ref_order") + _OBSERVER_GAINS
+            + ("drogue_rate_weight",)]
+# weights bounded to [0, 1]: searched over the whole range on a linear scale
+_FRACTIONS = {("gains", "drogue_rate_weight")}
 FREE_GAINS = {"bhosm": _CASCADE + [("gains", "st_L"), ("gains", "st_boundary_radps")],
               "flc": _CASCADE + [("gains", "H4")]}
 
@@ -132,6 +146,8 @@ def free_gains(scn: Scenario, controller: str) -> list[tuple[str, str]]:
         v = _start_value(scn, controller, f)
         if isinstance(v, (int, float)) and not isinstance(v, bool):
             out.append((controller, f))
+    if controller == "adrc":  # the same cascade above its loops: eq 12 and eq 14's feedforward
+        out.append(("gains", "drogue_rate_weight"))
     return out
 
 
@@ -164,6 +180,8 @@ def _bounds(scn: Scenario, section: str, field: str) -> tuple[float, float, floa
     model = getattr(scn.controller, section)
     v = _start_value(scn, section, field)
     g0 = float(v)
+    if (section, field) in _FRACTIONS:
+        return g0, 0.0, 1.0
     if isinstance(v, int) and not isinstance(v, bool):
         lo, hi = _field_bounds(model, field)
         return g0, lo, hi
@@ -182,6 +200,10 @@ def _bounds(scn: Scenario, section: str, field: str) -> tuple[float, float, floa
             if v is not None:
                 hi = min(hi, float(v) * (1 - 1e-9) if attr == "lt" else float(v))
     return g0, lo, hi
+
+
+def _is_fraction(key: str) -> bool:
+    return tuple(key.split(".")) in _FRACTIONS
 
 
 def _is_int(scn: Scenario, key: str) -> bool:
@@ -376,7 +398,7 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     study = optuna.create_study(direction="minimize", sampler=sampler)
     # trial 0 is the starting scenario itself (a gain at 0, a term switched off, stays 0 there)
-    study.enqueue_trial({k: v[0] for k, v in space.items() if v[0] != 0.0 or _is_int(base, k)})
+    study.enqueue_trial({k: v[0] for k, v in space.items() if v[0] != 0.0 or _is_int(base, k) or _is_fraction(k)})
     parts: dict[int, dict] = {}
     trial_params: dict[int, dict] = {}
     pool = process_pool(workers) if workers > 1 else None
@@ -386,6 +408,8 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
             for k, (g0, lo, hi) in space.items():
                 if _is_int(base, k):
                     params[k] = trial.suggest_int(k, int(lo), int(hi))
+                elif _is_fraction(k):
+                    params[k] = trial.suggest_float(k, lo, hi)
                 elif g0 == 0.0 and trial.number == 0:
                     params[k] = 0.0  # the start exactly as given (a switched-off term)
                 else:

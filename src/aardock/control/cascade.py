@@ -82,6 +82,7 @@ CASCADE_PARAM_FIELDS = (
     Field("cf_hi", (3,), "rad", "surface command upper limits known to the command filter"),
     Field("cf_rate", (3,), "rad/s", "surface command rate limits known to the command filter"),
     Field("cf_gain", (), "1/s", "decay rate K of the rate-loop compensating signal"),
+    Field("drogue_rate_weight", (), "1", "weight w of the drogue command's rate fed forward in eq 14 (1: the paper)"),
 )
 
 CASCADE_STATE_FIELDS = (
@@ -179,6 +180,7 @@ def cascade_params(record, scn, dt_s: float) -> None:
     record["drogue_rate_nav"] = 1.0 if g.drogue_rate == "navigation" else 0.0
     record["cf_on"] = 1.0 if g.command_filter else 0.0
     record["cf_gain"] = g.cf_gain_radps
+    record["drogue_rate_weight"] = g.drogue_rate_weight
     if g.command_filter:
         from ..receiver.aircraft import load_aircraft
         from ..sim.build import actuator_arrays
@@ -336,6 +338,13 @@ def outer_loops(p, s, tracking, vk_ref, rho, ac, cross, u_out, out):
     filter's drogue velocity (``docking_reference``); the acceleration and jerk TD chain then
     runs on that rate, which steps at each relative-navigation update (so ref_order >= 1 feeds
     those steps forward, differentiated).
+    The drogue command's rate is fed forward weighted by drogue_rate_weight w (eq 14 has w = 1):
+
+        nu1 = B1^-1 (-F1^ + w dX1*/dt - H1 e1),
+
+    and the same w dX1*/dt in the model derivative of nu1 below; w < 1 trades the tracking lag
+    (1 - w) |dX1*/dt| / H1 of a drogue in steady motion against the noise and lag of the rate
+    estimate (the navigation filter's, in the realistic world).
     Derivatives of the inner virtual commands nu1, t*, nu3 come from their TDs
     (model_derivatives = 0, the paper) or from the model (1): each command is a known function
     of the loop errors, and each error's rate is estimated from its loop's own model,
@@ -409,6 +418,9 @@ def outer_loops(p, s, tracking, vk_ref, rho, ac, cross, u_out, out):
     if p.drogue_rate_nav != 0.0:  # the navigation filter's drogue state, without the TD's lag
         pos_y, pos_z = cmd[1], cmd[2]
         vel_y, vel_z = s.yz_ref_rate[0], s.yz_ref_rate[1]
+    # the drogue command's rate enters eq 14 (and the model derivative of nu1) weighted by w
+    w_rate = p.drogue_rate_weight
+    vel_y, vel_z = w_rate * vel_y, w_rate * vel_z
     if not tracking:  # hold the station: fixed command, no feedforward
         pos_y, pos_z = s.yz_target[0], s.yz_target[1]
         vel_y, vel_z, acc_y, acc_z, jrk_y, jrk_z = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0

@@ -14,6 +14,14 @@ Inheritance: a scenario file may start from another one and hold only what diffe
     [flows]
     seed = 7                        # deep-merged over the base: every other key is kept
 
+A file may also take its whole ``[controller]`` table from another scenario, for example a
+tuned gain set flown in another case::
+
+    base = "case1-light-dock-real"
+    controller_from = "case2-moderate-real-bhosm-tuned"   # that scenario's [controller], whole
+    name = "case1-light-dock-real-bhosm"                  # (the base's is dropped); this file's
+                                                          # own [controller] keys merge over it
+
 The base is resolved first (it may itself have a base; a cycle is an error naming the chain),
 then each dotted path in ``reset`` is removed from it, so that those fields (or whole tables)
 go back to their defaults (TOML has no null, so this is how a file says "no override"), and
@@ -201,6 +209,9 @@ class Gains(StrictModel):
     # through eq 12, no TD lag on top of the filter's, and filtered_errors does not apply to the
     # position error; needs [navigation] filter = "kalman")
     drogue_rate: Literal["td", "navigation"] = "td"
+    # weight of that rate fed forward in eq 14, nu1 = B1^-1 (-F1^ + w dX1*/dt - H1 e1) (1: the
+    # paper; 0: the position loop closes on the drogue through its error alone)
+    drogue_rate_weight: float = Field(1.0, ge=0, le=1, **_F)
     r_acc: float = Field(50.0, gt=0, le=100000, **_F)  # TD speed factor, acceleration stage [m/s^3]
     r_jerk: float = Field(500.0, gt=0, le=1e+06, **_F)  # TD speed factor, jerk stage [m/s^4]
     td_h0_ref_factor: float | None = Field(None, gt=0, le=100, **_F)  # drogue TD chain h0/h (None: td_h0_factor)
@@ -555,6 +566,9 @@ def _resolve(path: Path, label: str, chain: tuple[tuple[Path, str], ...]) -> dic
                          "to start from a shipped scenario")
     base_ref = raw.pop("base", None)
     reset = raw.pop("reset", None)
+    ctrl_ref = raw.pop("controller_from", None)
+    if ctrl_ref is not None:
+        raw = _with_controller_of(ctrl_ref, raw, path, label, chain)
     if base_ref is None:
         if reset is not None:
             raise ValueError(f"scenario {label}: 'reset' needs a 'base' to reset keys of")
@@ -572,6 +586,8 @@ def _resolve(path: Path, label: str, chain: tuple[tuple[Path, str], ...]) -> dic
     validate_scenario(merged, f"{blabel} (base of {label})")  # a base must be a valid scenario
     for k in _OWN_KEYS:
         merged.pop(k, None)
+    if ctrl_ref is not None:  # the other scenario's [controller] replaces the base's whole
+        merged.pop("controller", None)
     for dotted in reset or []:
         *head, last = _check_reset_path(dotted, f"scenario {label}")
         d = merged
@@ -582,6 +598,23 @@ def _resolve(path: Path, label: str, chain: tuple[tuple[Path, str], ...]) -> dic
         else:
             d.pop(last, None)
     return deep_merge(merged, raw)
+
+
+def _with_controller_of(ref, raw: dict, path: Path, label: str, chain) -> dict:
+    """``raw`` with the [controller] table of the scenario ``ref`` (``controller_from``, its
+    base chain resolved) under this file's own [controller] keys, which merge over it."""
+    if not isinstance(ref, str) or not ref:
+        raise ValueError(f"scenario {label}: controller_from must be a scenario name or a path to a .toml "
+                         f"file, got {_shown(repr(ref))}")
+    try:
+        cpath, clabel = _locate(ref, relative_to=path.parent)
+    except ValueError as exc:
+        raise ValueError(f"scenario {label}: controller_from = {_shown(repr(ref))}: {exc}") from None
+    other = _resolve(cpath, clabel, chain + ((path, label),))
+    validate_scenario(other, f"{clabel} (controller_from of {label})")
+    out = dict(raw)
+    out["controller"] = deep_merge(other.get("controller", {}), raw.get("controller", {}))
+    return out
 
 
 def resolve_scenario_mapping(name_or_path: str | Path) -> dict:
