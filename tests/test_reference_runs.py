@@ -42,7 +42,9 @@ def test_shipped_run_reproduces_its_reference_log(case, controller):
 REALISM_OFF = dict(receiver={"aerodynamics": "paper"}, actuators={"model": "ideal"},
                    navigation={"filter": "none", "station_align_tau_s": 0.0},
                    sensors={"model": "ideal"}, controller={"rate_hz": None, "computation_delay_s": 0.0,
-                                                         "gains": {"drogue_rate": "td"}})
+                                                         # the realistic world's controller
+                                                         # choices back to the paper's
+                                                         "gains": {"drogue_rate": "td", "t2_min_deg": None}})
 
 
 @pytest.mark.parametrize("case,controller", [("case1-light", "bhosm"), ("case2-moderate", "flc")])
