@@ -18,9 +18,9 @@ Procedure (the same for every controller, in code so that nobody tunes one by ha
      the weight of the drogue command's rate fed forward in eq 14, ``drogue_rate_weight``
      (1: the paper). LQR feeds forward no drogue rate: it regulates the probe error with
      integral action. Measured before it was free, with the realistic BHOSM set then shipped
-     (tuned with the weight fixed at 1; turbulence seeds 6000-6099): weight 1, 0.5, 0 docked 88, 99, 100 of 100
-     case1-light-real runs and 0, 2, 4 of 100 case2-moderate-real runs (median R_max 0.518,
-     0.375, 0.382 m), while in the paper's world (case2-moderate's gains) they docked 79, 84,
+     (tuned with the weight fixed at 1; turbulence seeds 6000-6099): weight 1, 0.5, 0 docked
+     88, 99, 100 of 100 case1-light-real runs and 0, 2, 4 of 100 case2-moderate-real runs
+     (median R_max 0.518, 0.375, 0.382 m), while in the paper's world (case2-moderate's gains) they docked 79, 84,
      53 of 100 case2-moderate runs: with the navigation filter's estimate the feedforward
      brings more noise and lag than tracking, with the TD's of a noise-free measurement it
      helps, so it is the tuner's to choose in each world.

@@ -198,13 +198,14 @@ def run_loop(w, n_steps, control_on, ac_model, cp, cstate, cout, sp, ring, noise
                 was_phase = d.phase
                 vk_ref = phase_step(dp, d, attempts, t, dt, tracking, mr[0],
                                     np.sqrt(mr[1] * mr[1] + mr[2] * mr[2]), C, probe[0] - tank[0], V_t)
+                captured_now = d.captured == 1 and was == 0
                 opening = dp.breakaway_hold == 1 and d.phase == PH_BREAKAWAY
-                if (d.captured == 1 and was == 0) or (opening and was_phase != PH_BREAKAWAY):
+                if captured_now or (opening and was_phase != PH_BREAKAWAY):
                     # capture, or the start of a breakaway: hold the y-z of this moment
                     d.station[0] = meas_c[0].position_ned[1]
                     d.station[1] = meas_c[0].position_ned[2]
                     station[0], station[1] = d.station[0], d.station[1]
-                if d.captured == 1 and was == 0:
+                if captured_now:
                     d.slack_ref_m, d.deflection_ref_m = hose_shape(hpos, d.reel_length_m)
                 if d.captured == 1 or opening:
                     tracking = False
