@@ -77,9 +77,9 @@ def test_the_loop_takes_the_filter_rate_while_tracking_and_nothing_changes_befor
     two choices fly bitwise the same run; once tracking starts the X2 command (eq 14) differs."""
     from aardock.sim import simulate
 
-    nav = load_scenario("still-air-real").with_updates(
+    td = load_scenario("still-air-real").with_updates(
         timing={"duration_s": 4.0, "track_start_s": 2.0, "metrics_start_s": 2.0})
-    td = nav.with_updates(controller={"gains": {"drogue_rate": "td"}})
+    nav = td.with_updates(controller={"gains": {"drogue_rate": "navigation"}})
     assert bhosm.build_params(nav)[0]["drogue_rate_nav"] == 1.0
     assert bhosm.build_params(td)[0]["drogue_rate_nav"] == 0.0
     a, b = simulate(nav, "bhosm"), simulate(td, "bhosm")

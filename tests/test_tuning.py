@@ -147,10 +147,10 @@ def test_the_drogue_rate_source_is_a_choice_only_where_a_filter_estimates_the_dr
         assert ("gains", "drogue_rate") in free_gains(real, c)
         assert ("gains", "drogue_rate") not in free_gains(paper, c)
     assert ("gains", "drogue_rate") not in free_gains(real, "lqr")
-    assert real.controller.gains.drogue_rate == "navigation"
-    assert _bounds(real, "gains", "drogue_rate") == (1.0, 0.0, 1.0)
-    td = real.with_updates(controller={"gains": {"drogue_rate": "td"}})
-    assert _bounds(td, "gains", "drogue_rate") == (0.0, 0.0, 1.0)
+    assert real.controller.gains.drogue_rate == "td"  # the paper's, as the starting value
+    assert _bounds(real, "gains", "drogue_rate") == (0.0, 0.0, 1.0)
+    nav = real.with_updates(controller={"gains": {"drogue_rate": "navigation"}})
+    assert _bounds(nav, "gains", "drogue_rate") == (1.0, 0.0, 1.0)
 
 
 def test_the_first_trial_is_the_start_whatever_option_it_has(monkeypatch):
@@ -182,12 +182,12 @@ def test_the_drogue_rate_source_changes_the_run(controller):
     scn = _short_real().with_updates(controller={"kind": controller},
                                      timing={"duration_s": 6.0, "metrics_start_s": 2.0, "track_start_s": 2.0})
     base = simulate(scn, controller).column("u_act")
-    assert _moved_runs_change(scn, controller, "gains", "drogue_rate", ["td"], base) == [True]
+    assert _moved_runs_change(scn, controller, "gains", "drogue_rate", ["navigation"], base) == [True]
 
 
 def test_a_tuned_choice_is_written_as_its_option(tmp_path):
-    r = tune(_short_real(), "flc", budget=3, train_runs=1, workers=1, progress=False, out=tmp_path / "c.toml")
-    assert r["trial_params"][0]["gains.drogue_rate"] == "navigation"  # the start, as given
+    r = tune(_short_real(), "flc", budget=5, train_runs=1, workers=1, progress=False, out=tmp_path / "c.toml")
+    assert r["trial_params"][0]["gains.drogue_rate"] == "td"  # the start, as given
     # both options are proposed (sampler seed 0), each as the option itself
     assert {p["gains.drogue_rate"] for p in r["trial_params"]} == {"td", "navigation"}
     import tomllib
