@@ -255,6 +255,26 @@ def _check_out(out) -> None:
     check_output_dir(out, "--out")
 
 
+def _check_flight(scn, label=None) -> None:
+    """The receiver's trim check (preflight.check_flight_condition); a scenario that fails it is
+    named by label (the SCENARIO argument), as a field error names it."""
+    from .preflight import check_flight_condition
+
+    try:
+        check_flight_condition(scn)
+    except ValueError as exc:
+        if label is None:
+            raise
+        raise ValueError(f"{label} is invalid: {exc}") from None
+
+
+def _check_flight_of(names) -> None:
+    """_check_flight for each named scenario (a name or a .toml) of a command that hands the
+    names to the library (campaign, tune), so that the error names the argument there too."""
+    for name in names:
+        _check_flight(_load_any(name)[0], name)
+
+
 def _prepare_out(out, scn=None, label=None):
     """The checked output folder (created, writable), after the receiver's trim check: every
     check that needs no simulation is done before the folder is made. A scenario that fails the
@@ -262,14 +282,7 @@ def _prepare_out(out, scn=None, label=None):
     from .io.paths import output_dir
 
     if scn is not None:
-        from .preflight import check_flight_condition
-
-        try:
-            check_flight_condition(scn)
-        except ValueError as exc:
-            if label is None:
-                raise
-            raise ValueError(f"{label} is invalid: {exc}") from None
+        _check_flight(scn, label)
     return output_dir(out, "--out")
 
 
@@ -376,12 +389,7 @@ def cmd_scenario(args) -> int:
         return 0
     scn, _ = _load_any(args.name)
     if args.action == "check":
-        from .preflight import check_flight_condition
-
-        try:
-            check_flight_condition(scn)
-        except ValueError as exc:
-            raise ValueError(f"{args.name} is invalid: {exc}") from None
+        _check_flight(scn, args.name)
         print(f"{args.name}: valid ({scn.n_steps} steps of {scn.timing.dt_s} s; the receiver trims at "
               f"{scn.tanker.altitude_m:.0f} m, {scn.tanker.speed_mps:.0f} m/s)")
         return 0
@@ -474,10 +482,12 @@ def cmd_tune(args) -> int:
     if args.validate_runs > 0 and args.validate_top > args.budget:
         raise ValueError(f"--validate-top {args.validate_top} must be <= --budget {args.budget}: it is the number "
                          "of best training trials flown again on the validation runs")
+    also = args.also_train_on.split(",") if args.also_train_on is not None else ()
+    _check_flight_of([args.scenario, *also])
     out = tune(args.scenario, args.controller, args.budget, train_runs=args.train_seeds,
                train_seed=args.train_seed, workers=args.workers, sampler_seed=args.sampler_seed,
                out=args.out, progress=not args.quiet, command=args.command_line,
-               also_train_on=args.also_train_on.split(",") if args.also_train_on is not None else (),
+               also_train_on=also,
                validate_runs=args.validate_runs, validate_top=args.validate_top)
 
     def human(o):
@@ -508,6 +518,7 @@ def cmd_campaign(args) -> int:
     if args.mode == "dock" and args.logs_of_worst:
         raise ValueError("--logs-of-worst ranks runs by R_max (--mode track); with --mode dock rerun a run with "
                          "aardock dock instead")
+    _check_flight_of([args.scenario])
     out = run_campaign(args.scenario, args.runs, kinds, args.workers, args.scheduler,
                        args.dispersions, args.out, args.seed, batch=args.batch, progress=not args.quiet,
                        scheduler_timeout_s=args.scheduler_timeout_s, force=args.force,
