@@ -372,6 +372,12 @@ BAD_LINES = [
     ("tune-also-trim-beyond-alpha-limit", ["tune", "case1-light", "--controller", "flc", "--budget", "2",
                                            "--also-train-on", "{d}/slow.toml", "--out", "{d}/t.toml"],
      ["slow.toml is invalid: tanker.altitude_m"], 2),
+    # a name that does not load is the library's to report, under its own option
+    ("tune-also-unknown", ["tune", "case1-light", "--controller", "flc", "--budget", "2",
+                           "--also-train-on", "nosuch", "--out", "{d}/t.toml"], ["--also-train-on 'nosuch'"], 2),
+    ("tune-also-empty-name", ["tune", "case1-light", "--controller", "flc", "--budget", "2",
+                              "--also-train-on", "case2-moderate,", "--out", "{d}/t.toml"],
+     ["--also-train-on", "empty scenario name"], 2),
     ("compare-a-docking-scenario", ["compare", "case1-light-dock", "--out", "{d}/o6"],
      ["docking.enabled = true", "aardock dock case1-light-dock"], 2),
     ("missing-scenario-file", ["run", "{d}/missing.toml", "--out", "{d}/o6"], ["missing.toml", "does not exist"], 2),

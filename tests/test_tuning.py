@@ -161,7 +161,8 @@ def test_the_first_trial_is_the_start_whatever_option_it_has(monkeypatch):
     seen = []
     monkeypatch.setattr(tuning, "_trial_value", lambda pool, base, c, params, *a: seen.append(params) or
                         {"J": 1.0, "success_rate": 0.0, "R_max_median_m": 1.0})
-    td = _short_real().with_updates(controller={"gains": {"drogue_rate": "td"}})
+    td = _short_real()
+    assert td.controller.gains.drogue_rate == "td"  # the option of index 0
     tune(td, "flc", budget=1, train_runs=1, workers=1, progress=False)
     start = {k: tuning._start_value(td, *k.split(".")) for k in seen[0]}
     assert seen[0]["gains.drogue_rate"] == "td" and seen[0] == start
@@ -186,15 +187,16 @@ def test_the_drogue_rate_source_changes_the_run(controller):
 
 
 def test_a_tuned_choice_is_written_as_its_option(tmp_path):
-    r = tune(_short_real(), "flc", budget=5, train_runs=1, workers=1, progress=False, out=tmp_path / "c.toml")
-    assert r["trial_params"][0]["gains.drogue_rate"] == "td"  # the start, as given
+    nav = _short_real().with_updates(controller={"gains": {"drogue_rate": "navigation"}})
+    r = tune(nav, "flc", budget=3, train_runs=1, workers=1, progress=False, out=tmp_path / "c.toml")
+    assert r["trial_params"][0]["gains.drogue_rate"] == "navigation"  # the start, as given (index 1)
     # both options are proposed (sampler seed 0), each as the option itself
     assert {p["gains.drogue_rate"] for p in r["trial_params"]} == {"td", "navigation"}
     import tomllib
 
     written = tomllib.loads((tmp_path / "c.toml").read_text())["controller"]
     assert written["gains"]["drogue_rate"] == r["params"]["gains.drogue_rate"]
-    scn = _short_real().with_updates(controller=written)  # and it loads as a scenario's gains
+    scn = nav.with_updates(controller=written)  # and it loads as a scenario's gains
     assert scn.controller.gains.drogue_rate == r["params"]["gains.drogue_rate"]
 
 

@@ -270,9 +270,17 @@ def _check_flight(scn, label=None) -> None:
 
 def _check_flight_of(names) -> None:
     """_check_flight for each named scenario (a name or a .toml) of a command that hands the
-    names to the library (campaign, tune), so that the error names the argument there too."""
-    for name in names:
-        _check_flight(_load_any(name)[0], name)
+    names to the library (campaign, tune), so that the error names the argument there too. A
+    name that does not load as a scenario is left to the library, which reports it under its
+    own option (``--also-train-on 'x': ...``, a run file given where a scenario is wanted)."""
+    from .io.scenario import load_scenario
+
+    for name in (n.strip() for n in names):
+        try:
+            scn = load_scenario(name)
+        except Exception:  # the library raises the same error, worded for its option
+            continue
+        _check_flight(scn, name)
 
 
 def _prepare_out(out, scn=None, label=None):

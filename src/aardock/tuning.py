@@ -63,10 +63,11 @@ Procedure (the same for every controller, in code so that nobody tunes one by ha
    well-kept library, seeded), the starting scenario's gains enqueued as the first trial, the
    same number of trials (the budget) for every controller. The search's mean starts at the
    middle of each range (Optuna's default ``x0``): on the log scale of step 2 that is the
-   starting gain itself, but for an integer, a weight or a choice it is the middle of its
-   whole range, so their starting values are only trial 0. Measured: the realistic BHOSM, FLC
-   and ADRC retuned from ``drogue_rate = "td"`` instead of ``"navigation"`` (same budget and
-   seeds) chose exactly the gains they had chosen before; only trial 0's J changed.
+   starting gain itself (unless the field's bounds clip its range), but for an integer, a
+   weight or a choice it is the middle of its whole range, so their starting values are only
+   trial 0. Measured: the realistic BHOSM, FLC and ADRC retuned from ``drogue_rate = "td"``
+   instead of ``"navigation"`` (same budget and seeds) chose exactly the gains they had chosen
+   before; at most trial 0's J changed.
 4. **Objective** on the training runs (campaign seed ``train_seed``, runs 0..n-1: turbulence
    seeds drawn exactly as a campaign draws them), to be minimised:
 
