@@ -89,12 +89,17 @@ def _job(args):
         updates = dict(updates, drogue_rate=next(x for x in SOURCES if x != base.controller.gains.drogue_rate))
     if updates:
         base = base.with_updates(controller={"gains": updates})
-    out = []
+    out, act = [], []
+    window = base.timing.duration_s - base.timing.metrics_start_s
     for i in range(seeds):
         m = metrics_of(simulate(base.with_updates(flows={"seed": SEED0 + i}), kind, log=False))
         r = float(m["R_max_m"]) if not m["diverged"] else math.inf
         out.append(r)
-    return case, kind, label, np.array(out)
+        # the tuning objective's activity term: mean aileron + elevator surface rate (rad/s)
+        # (a non-finite one, as the tuning does, counts 0)
+        u = ((m.get("tv_aileron") or 0.0) + (m.get("tv_elevator") or 0.0)) / window
+        act.append(u if math.isfinite(u) else 0.0)
+    return case, kind, label, np.array(out), np.array(act)
 
 
 def _calm_job(args):
@@ -142,23 +147,31 @@ def main():
     if a.render_only or a.refresh_realistic:
         if not cache.is_file():
             raise SystemExit(f"no results at {cache}; run without --render-only/--refresh-realistic first")
-        res, calm = pickle.loads(cache.read_bytes())
+        saved = pickle.loads(cache.read_bytes())
+        res, calm = saved[:2]
+        act = saved[2] if len(saved) > 2 else {}  # an older run kept no activity
+        real_keys = {(c, k, lab) for c, k, lab, _, _ in jobs if c in REAL_CASES}
         missing = {(c, k, lab) for c, k, lab, _, _ in jobs} - set(res)
         if a.render_only and missing:
             raise SystemExit(f"{len(missing)} rows are not in {cache} (an older run of this script); run with "
                              "--refresh-realistic or without --render-only")
+        if a.render_only and real_keys - set(act):
+            raise SystemExit(f"{cache} was written before the surface-rate column; run with --refresh-realistic")
         calm = {key: v for key, v in calm.items() if key[0] == CALM_CASE}
         if a.refresh_realistic:  # the realistic rows only (after re-tuning or a filter change)
             real = [j for j in jobs if j[0] in REAL_CASES]
             with process_pool(a.workers) as ex:
-                res.update({(c, k, lab): r for c, k, lab, r in ex.map(_job, real)})
-            cache.write_bytes(pickle.dumps((res, calm)))
+                for c, k, lab, r, u in ex.map(_job, real):
+                    res[(c, k, lab)], act[(c, k, lab)] = r, u
+            cache.write_bytes(pickle.dumps((res, calm, act)))
     else:
+        res, act = {}, {}
         with process_pool(a.workers) as ex:
-            res = {(c, k, lab): r for c, k, lab, r in ex.map(_job, jobs)}
+            for c, k, lab, r, u in ex.map(_job, jobs):
+                res[(c, k, lab)], act[(c, k, lab)] = r, u
             calm = {(c, k, lab): r for c, k, lab, r in ex.map(_calm_job, calm_jobs)}
         cache.parent.mkdir(parents=True, exist_ok=True)
-        cache.write_bytes(pickle.dumps((res, calm)))
+        cache.write_bytes(pickle.dumps((res, calm, act)))
     lines = ["# Ablation of the departures from the paper (`scripts/ablate_departures.py`)", "",
              "Generated; do not edit by hand. World: the paper's (idealised) world. "
              f"Turbulence seeds {SEED0}..{SEED0 + a.seeds - 1}, each variant flies the same seeds. "
@@ -237,9 +250,14 @@ def main():
               + ", ".join(f"{k.upper()} `\"{v}\"`" for k, v in source.items()) + "). BHOSM also with "
               "`command_filter` on (magnitude- and rate-limited surface commands with Farrell's "
               "compensating signals) and with the drogue command's rate fed forward in full in eq 14 "
-              "(`drogue_rate_weight = 1`, the paper; the tuned weight is in the tuned file).", "",
-              "| variant | controller | case | success | median R_max (m) | diverged | worse / better than tuned | p |",
-              "|---|---|---|---|---|---|---|---|"]
+              "(`drogue_rate_weight = 1`, the paper; the tuned weight is in the tuned file). "
+              "'surface rate': the mean over the runs of the aileron's and elevator's total variation "
+              "over the metrics window per second, the tuning objective's activity term (docs: "
+              "aardock.tuning, step 4); the paired test is on R_max only, the tuning also weighs this "
+              "and success.", "",
+              "| variant | controller | case | success | median R_max (m) | diverged | surface rate (rad/s) "
+              "| worse / better than tuned | p |",
+              "|---|---|---|---|---|---|---|---|---|"]
     for k, variants in REAL_CONTROLLERS.items():
         for c in REAL_CASES:
             ref = res[(c, k, REAL_VARIANTS[0][0])]
@@ -250,7 +268,8 @@ def main():
                 worse, better = int(np.sum(r > ref)), int(np.sum(r < ref))
                 first = lab == REAL_VARIANTS[0][0]
                 lines.append(f"| {lab} | {k} | {c} | {ok}/{len(r)} [{lo:.2f}, {hi:.2f}] | {np.median(r):.3f} | "
-                             f"{int(np.sum(~np.isfinite(r)))} | {'' if first else f'{worse} / {better}'} | "
+                             f"{int(np.sum(~np.isfinite(r)))} | {np.mean(act[(c, k, lab)]):.3f} | "
+                             f"{'' if first else f'{worse} / {better}'} | "
                              f"{'' if first else f'{sign_test_p(worse, better):.2g}'} |")
     how = ("the realistic rows rerun on their own, the rest from the last full run" if a.refresh_realistic
            else "re-rendered from the last run" if a.render_only else "one full run")
