@@ -8,7 +8,10 @@ World: the realistic one (case1-light-real, case2-moderate-real) with the contro
 tuning and evaluation draws, which use campaign-derived seeds). Each row removes one
 imperfection; the rise in success over the full realistic row is what that imperfection costs.
 A row with an option made ideal (or, in the INS-velocity latency sweep, changed) is *not* a
-realistic result: it says what limits the realistic one. --write puts the table into
+realistic result: it says what limits the realistic one. Further sections: the drogue's demanded
+acceleration, the calm-air noise floor of the INS velocity through the course observer, and the
+realistic and the paper's-world tuned sets each flown with groups of realism removed, down to
+the paper's own scenarios (the gains or the world). --write puts the tables into
 docs/REALISTIC-LIMITS.md (generated; do not edit by hand).
 """
 
@@ -151,6 +154,54 @@ def _noise_floor(args):
                      math.degrees(float(np.ptp(ds["aileron"].values[late]))))
 
 
+# the gains or the world: the realistic tuned set and the paper's world tuned set, each flown with
+# groups of realism removed, down to the paper's own world
+PAPER_TUNED = "case2-moderate-bhosm-tuned"
+SETS = (("realistic tuned set", TUNED), ("paper's-world tuned set", PAPER_TUNED))
+PAPER_CASE = {"case1-light-real": "case1-light", "case2-moderate-real": "case2-moderate"}
+WORLDS = (
+    ("the realistic world", {}),
+    ("ideal actuators", {"actuators": {"model": "ideal"}}),
+    ("ideal sensors", {"sensors": {"model": "ideal"}}),
+    ("ideal actuators and sensors", {"actuators": {"model": "ideal"}, "sensors": {"model": "ideal"}}),
+    ("the paper's world", None),  # the paper's scenario itself
+)
+
+
+def _set_controller(name: str, paper_world: bool) -> dict:
+    """A tuned set's controller section to fly in another scenario: the set's kind and gains;
+    the loop rate and computation delay are the world's, and in the paper's world the drogue
+    rate is the TD's and there is no t2* floor (as the paper has it)."""
+    from aardock.io.scenario import load_scenario
+
+    ctrl = load_scenario(name).model_dump(exclude_unset=True)["controller"]
+    ctrl.pop("rate_hz", None)
+    ctrl.pop("computation_delay_s", None)
+    if paper_world:
+        ctrl.setdefault("gains", {}).update(drogue_rate="td", t2_min_deg=None)
+    return ctrl
+
+
+def _cross(args):
+    """success and R_max of one tuned set in one world (a case, a group of realism removed)."""
+    set_name, case, world, updates, seeds = args
+    from aardock.io.results import metrics_of
+    from aardock.io.scenario import load_scenario
+    from aardock.sim import simulate
+
+    if updates is None:
+        base = load_scenario(PAPER_CASE[case]).with_updates(controller=_set_controller(set_name, True))
+    else:
+        base = load_scenario(case).with_updates(controller=_set_controller(set_name, False))
+        if updates:
+            base = base.with_updates(**updates)
+    R = []
+    for i in range(seeds):
+        m = metrics_of(simulate(base.with_updates(flows={"seed": SEED0 + i}), "bhosm", log=False))
+        R.append(float(m["R_max_m"]) if not m["diverged"] else math.inf)
+    return (set_name, case, world), np.array(R)
+
+
 def _demand(case: str) -> dict:
     """What the drogue asks of the receiver in one realistic run (seed SEED0, full log): the 95th
     percentile of the drogue's lateral and vertical acceleration against the receiver's own (the
@@ -192,6 +243,8 @@ def main():
         res = {(c, lab): (r, pp) for c, lab, r, pp in ex.map(_job, jobs)}
         calm = dict(ex.map(_calm, list(VARIANTS)))
         floor = dict(ex.map(_noise_floor, [(w, sv) for w in FLOOR_BW for sv in FLOOR_SIGMA]))
+        cross_jobs = [(name, c, w, upd, a.seeds) for _, name in SETS for c in CASES for w, upd in WORLDS]
+        cross = dict(ex.map(_cross, cross_jobs))
     lines = ["# What limits BHOSM in the realistic world (`scripts/realistic_limits.py`)", "",
              "Generated; do not edit by hand. The tuned realistic BHOSM "
              f"(`{TUNED}`'s controller section) over turbulence seeds {SEED0}..{SEED0 + a.seeds - 1}; "
@@ -255,7 +308,32 @@ def main():
             est = math.degrees(sv * w / G)
             lines.append(f"| {w:g} | {sv:g} | {sd:.3f} | {part:.3f} | {est:.3f} | "
                          f"{part / est if est > 0 else float('nan'):.2f} | {pp:.2f} |".replace("| nan |", "| - |"))
-    n_runs = len(jobs) * a.seeds + len(VARIANTS) + len(floor)
+    lines += ["", "## The gains or the world: each tuned set with realism removed", "",
+              f"The realistic tuned set (`{TUNED}`) and the paper's-world tuned set (`{PAPER_TUNED}`), "
+              f"BHOSM's gains each, over the same seeds ({SEED0}..{SEED0 + a.seeds - 1}). The first rows "
+              "fly the realistic scenarios with the named parts made ideal (the rest as cited: full "
+              "aerodynamics, the 50 Hz loop with one frame of delay, the navigation filter); the last "
+              "row flies the paper's own scenarios (" + ", ".join(f"`{PAPER_CASE[c]}`" for c in CASES)
+              + "), where the drogue rate is the TD's and t2* has no floor, as the paper has it. "
+              "The paper's set was tuned in the paper's world, the realistic set in the realistic one, by "
+              "the same protocol (the budget and training runs of each world, in each file's header; "
+              "docs/REPRODUCTION.md section 9). Success: R <= "
+              f"{R0} m over the metrics window, no divergence (Wilson 95 %); a diverged run counts as "
+              "infinite R_max. docs/LIMITS-RETUNED.md goes one step further: it tunes BHOSM again for "
+              "case 2 with the sensors or the actuators ideal.", "",
+              "| world | " + " | ".join(f"{c}: {lab} success | median R_max (m) | diverged"
+                                     for c in CASES for lab, _ in SETS) + " |",
+              "|---|" + "---|---|---|" * len(CASES) * len(SETS)]
+    for w, _ in WORLDS:
+        cells = []
+        for c in CASES:
+            for _, name in SETS:
+                r = cross[(name, c, w)]
+                ok = int(np.sum(r <= R0))
+                lo, hi = wilson_interval(ok, len(r))
+                cells.append(f"{ok}/{len(r)} [{lo:.2f}, {hi:.2f}] | {np.median(r):.3f} | {int(np.sum(np.isinf(r)))}")
+        lines.append(f"| {w} | " + " | ".join(cells) + " |")
+    n_runs = len(jobs) * a.seeds + len(VARIANTS) + len(floor) + len(cross_jobs) * a.seeds
     lines += ["", f"{n_runs} runs in {time.perf_counter() - t0:.0f} s on {a.workers} processes.", ""]
     emit(lines, "REALISTIC-LIMITS.md", a.write)
 
