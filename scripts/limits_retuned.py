@@ -53,14 +53,11 @@ def _held_out(pool, scn, runs: int, workers: int) -> dict:
     objective's parts of BHOSM flown in scn on runs 0..runs-1 of EVAL_SEED."""
     import numpy as np
 
-    from aardock.campaign import Dispersions, run_batch, wilson_interval
-    from aardock.tuning import objective_value
+    from aardock.campaign import wilson_interval
+    from aardock.tuning import _evaluate, objective_value
 
-    bj, dj = scn.model_dump_json(), Dispersions().model_dump_json()
-    jobs = [(k, "bhosm") for k in range(runs)]
-    chunks = [jobs[i::workers] for i in range(workers)]
-    rows = [r for part in pool.map(run_batch, [bj] * workers, [dj] * workers, [EVAL_SEED] * workers, chunks,
-                                   [None] * workers) for r in part]
+    # the tuning's own evaluation: campaign rows of runs 0..runs-1, split over the pool
+    rows = _evaluate(pool, scn, "bhosm", {}, EVAL_SEED, runs, None, workers)
     o = objective_value(rows, scn.timing.duration_s - scn.timing.metrics_start_s, R0, scn.timing.duration_s)
     ok = round(o["success_rate"] * len(rows))
     # a diverged run, or a failed one (an exception; the objective charges it as a divergence)

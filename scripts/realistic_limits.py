@@ -243,8 +243,11 @@ def main():
         res = {(c, lab): (r, pp) for c, lab, r, pp in ex.map(_job, jobs)}
         calm = dict(ex.map(_calm, list(VARIANTS)))
         floor = dict(ex.map(_noise_floor, [(w, sv) for w in FLOOR_BW for sv in FLOOR_SIGMA]))
-        cross_jobs = [(name, c, w, upd, a.seeds) for _, name in SETS for c in CASES for w, upd in WORLDS]
-        cross = dict(ex.map(_cross, cross_jobs))
+        # the realistic set in the realistic world is the first table's first row: the same runs
+        cross = {(TUNED, c, WORLDS[0][0]): res[(c, VARIANTS[0][0])][0] for c in CASES}
+        cross_jobs = [(name, c, w, upd, a.seeds) for _, name in SETS for c in CASES for w, upd in WORLDS
+                      if (name, c, w) not in cross]
+        cross.update(ex.map(_cross, cross_jobs))
     lines = ["# What limits BHOSM in the realistic world (`scripts/realistic_limits.py`)", "",
              "Generated; do not edit by hand. The tuned realistic BHOSM "
              f"(`{TUNED}`'s controller section) over turbulence seeds {SEED0}..{SEED0 + a.seeds - 1}; "
