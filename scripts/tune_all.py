@@ -5,7 +5,8 @@
 
 For each world (the paper's: tuned on `case2-moderate`; the realistic one: on
 `case2-moderate-real` and `case1-light-real` together, because in the moderate case alone no
-controller docks in any training run, so the success term of the objective is flat there) and
+controller docks in any training run, so the success term of the objective is flat there, with
+the calm-air term of `still-air-real`) and
 each controller (bhosm, flc, lqr, adrc), ``aardock.tuning.tune``
 with the same budget, training runs (campaign seed 1000), validation runs (campaign seed 1001,
 when --validate-runs > 0: the shipped trial is chosen among the --validate-top best on them) and
@@ -25,6 +26,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 WORLDS = {"paper": "case2-moderate", "realistic": "case2-moderate-real"}
 ALSO_TRAIN_ON = {"paper": [], "realistic": ["case1-light-real"]}
+# the calm-air term of the objective (aardock.tuning, step 4): in the realistic world, where the
+# calm-air target is asked; the paper's world keeps the objective its shipped sets were tuned on
+CALM_ON = {"paper": None, "realistic": "still-air-real"}
 CONTROLLERS = ("bhosm", "flc", "lqr", "adrc")
 TRAIN_SEED = 1000
 
@@ -57,12 +61,13 @@ def main():
             also_arg = f" --also-train-on {','.join(also)}" if also else ""
             val = (f" --validate-runs {a.validate_runs} --validate-top {a.validate_top}" if a.validate_runs
                    else "")
+            calm_arg = f" --calm-on {CALM_ON[world]}" if CALM_ON[world] else ""
             cmd = (f"PYTHONPATH=src python scripts/tune_all.py --budget {a.budget} --train-runs "
                    f"{a.train_runs}{val}{only} (aardock tune {scenario} --controller {c} --budget {a.budget} "
-                   f"--train-seeds {a.train_runs} --train-seed {TRAIN_SEED}{also_arg}{val})")
+                   f"--train-seeds {a.train_runs} --train-seed {TRAIN_SEED}{also_arg}{calm_arg}{val})")
             r = tune(scenario, c, a.budget, train_runs=a.train_runs, train_seed=TRAIN_SEED,
                      workers=a.workers, out=out, progress=False, command=cmd, also_train_on=also,
-                     validate_runs=a.validate_runs, validate_top=a.validate_top)
+                     validate_runs=a.validate_runs, validate_top=a.validate_top, calm_on=CALM_ON[world])
             summary[f"{world}/{c}"] = {"start": r["start"], "best": r["objective"], "params": r["params"],
                                        "validation": r["validation"], "elapsed_s": r["elapsed_s"],
                                        "trials": r["trials"], "trial_params": r["trial_params"]}

@@ -274,6 +274,75 @@ def test_also_train_on_must_share_the_timing():
         tune(load_scenario("case1-light"), "flc", budget=1, progress=False, also_train_on=_short())
 
 
+def test_the_calm_term_adds_the_calm_runs_aileron_peak_to_peak():
+    """J with calm-air runs is J without them plus 0.025 per 0.5 deg of their mean aileron peak to
+    peak; a calm run that diverged, failed or has no finite figure counts the whole travel."""
+    row = dict(diverged=False, status="completed", time_outside_R0_s=0.0, R_max_m=0.1, tv_aileron=0.0,
+               tv_elevator=0.0)
+    plain = objective_value([row], window_s=70.0, duration_s=100.0)
+    calm = [dict(diverged=False, status="completed", aileron_pp_deg=2.0),
+            dict(diverged=True, status="diverged", aileron_pp_deg=1.0),
+            dict(diverged=False, status="failed", aileron_pp_deg=math.nan),
+            dict(diverged=False, status="completed", aileron_pp_deg=math.inf)]
+    travel = math.radians(40.0)
+    v = objective_value([row], window_s=70.0, duration_s=100.0, calm_rows=calm, aileron_travel_rad=travel)
+    pp = math.radians((2.0 + 40.0 + 40.0 + 40.0) / 4)
+    assert v["calm_aileron_pp_rad"] == pytest.approx(pp)
+    assert v["J"] - plain["J"] == pytest.approx(0.025 * pp / math.radians(0.5))
+    assert "calm_aileron_pp_rad" not in plain
+    one = objective_value([row], window_s=70.0, duration_s=100.0, calm_rows=calm[:1], aileron_travel_rad=travel)
+    assert one["J"] - plain["J"] == pytest.approx(0.025 * 4.0)  # 2 deg = four targets of 0.5 deg
+    with pytest.raises(ValueError, match="no calm-air runs"):
+        objective_value([row], window_s=70.0, calm_rows=[])
+
+
+def test_tuning_with_a_calm_scenario_flies_its_runs_in_every_trial(tmp_path):
+    """Each trial's J is that of its training runs plus the calm term of the calm scenario's runs
+    0..calm_runs-1 flown with the trial's gains, recomputed here with the campaign's batch runner;
+    the file's header states the term."""
+    from aardock.campaign import Dispersions, run_batch, settled_hose
+    from aardock.tuning import _updates, aileron_travel_rad
+
+    a, calm = _short(), _short().with_updates(name="tune-short-calm", flows={"turbulence": "none"})
+    r = tune(a, "flc", budget=2, train_runs=1, workers=1, progress=False, calm_on=calm, calm_runs=2,
+             out=tmp_path / "t.toml")
+    window = a.timing.duration_s - a.timing.metrics_start_s
+    for trial in (0, 1):
+        g = {"kind": "flc", **_updates(r["trial_params"][trial])}
+        sa, sc = a.with_updates(controller=g), calm.with_updates(controller=g)
+        d = Dispersions().model_dump_json()
+        rows = run_batch(sa.model_dump_json(), d, 1000, [(0, "flc")], settled_hose(sa))
+        calm_rows = run_batch(sc.model_dump_json(), d, 1000, [(0, "flc"), (1, "flc")], settled_hose(sc))
+        v = objective_value(rows, window, duration_s=a.timing.duration_s, calm_rows=calm_rows,
+                            aileron_travel_rad=aileron_travel_rad(calm))
+        assert r["trials"][trial] == pytest.approx(v["J"], rel=1e-12), trial
+        assert v["calm_aileron_pp_rad"] > 0.0
+    assert r["calm_on"] == "tune-short-calm" and r["calm_runs"] == 2
+    text = (tmp_path / "t.toml").read_text()
+    assert "+ 0.025 mean calm-air aileron peak to peak / 0.5 deg (runs 0..1 in tune-short-calm" in text
+    assert "calm aileron p-p" in text
+    assert aileron_travel_rad(load_scenario("still-air-real")) == pytest.approx(math.radians(43.0))
+
+
+@pytest.mark.parametrize("calm, runs, msg", [
+    ("case1-light-real", 1, "--calm-on 'case1-light-real': its flows.turbulence is 'light'"),
+    ("still-air-real", 1, "--calm-on 'still-air-real': its world is 'realistic'"),
+    ("nosuch", 1, "--calm-on 'nosuch': unknown scenario 'nosuch'"),
+    (" ", 1, "--calm-on: an empty scenario name"),
+    ("still-air-real", 0, r"calm_runs = 0 must be an integer in \[1, 200\]"),
+    (None, 3, "calm_runs = 3 needs a calm-air scenario"),
+])
+def test_the_calm_scenario_is_checked_before_any_run(calm, runs, msg):
+    with pytest.raises(ValueError, match=msg):
+        tune(load_scenario("case1-light"), "flc", budget=1, progress=False, calm_on=calm, calm_runs=runs)
+
+
+def test_the_calm_scenario_must_fly_the_same_controller_section():
+    calm = _short().with_updates(name="c", flows={"turbulence": "none"}, controller={"gains": {"H1": 0.5}})
+    with pytest.raises(ValueError, match="--calm-on 'c': its controller section differs"):
+        tune(_short(), "flc", budget=1, progress=False, calm_on=calm)
+
+
 def test_an_implicit_bhosm_has_no_boundary_layer_to_tune():
     scn = load_scenario("case1-light").with_updates(controller={"gains": {"st_discretization": "implicit"}})
     assert ("gains", "st_boundary_radps") not in free_gains(scn, "bhosm")

@@ -491,18 +491,25 @@ def cmd_tune(args) -> int:
         raise ValueError(f"--validate-top {args.validate_top} must be <= --budget {args.budget}: it is the number "
                          "of best training trials flown again on the validation runs")
     also = args.also_train_on.split(",") if args.also_train_on is not None else ()
-    _check_flight_of([args.scenario, *also])
+    if args.calm_runs is not None and args.calm_on is None:
+        raise ValueError(f"--calm-runs {args.calm_runs} needs --calm-on, the calm-air scenario they fly "
+                         "(e.g. --calm-on still-air-real)")
+    _check_flight_of([args.scenario, *also, *([args.calm_on] if args.calm_on is not None else [])])
     out = tune(args.scenario, args.controller, args.budget, train_runs=args.train_seeds,
                train_seed=args.train_seed, workers=args.workers, sampler_seed=args.sampler_seed,
                out=args.out, progress=not args.quiet, command=args.command_line,
                also_train_on=also,
-               validate_runs=args.validate_runs, validate_top=args.validate_top)
+               validate_runs=args.validate_runs, validate_top=args.validate_top,
+               calm_on=args.calm_on, calm_runs=args.calm_runs if args.calm_runs is not None else 1)
 
     def human(o):
         b, s0 = o["objective"], o["start"]
         print(f"tuned {o['controller']} for {o['scenario']} in {o['elapsed_s']:.0f} s ({o['budget']} trials): "
               f"J {s0['J']:.4f} -> {b['J']:.4f}, training success {s0['success_rate']:.3f} -> "
-              f"{b['success_rate']:.3f}; wrote {o['out']}")
+              f"{b['success_rate']:.3f}"
+              + (f", calm-air aileron p-p {math.degrees(s0['calm_aileron_pp_rad']):.2f} -> "
+                 f"{math.degrees(b['calm_aileron_pp_rad']):.2f} deg" if o.get("calm_on") else "")
+              + f"; wrote {o['out']}")
         for k, v in o["params"].items():
             print(f"  controller.{k} = {json.dumps(v)}" if isinstance(v, str) else f"  controller.{k} = {v:.6g}")
 
@@ -864,7 +871,8 @@ def build_parser() -> argparse.ArgumentParser:
               "free-gain ranges (x1/4 to x4 of the scenario's values, log scale; an integer, a weight in "
               "[0, 1] or a choice such as drogue_rate over its whole range), the same optimiser "
               "(Optuna CMA-ES, seeded), the same budget and objective (failure rate + 0.1 median R_max/R0 + "
-              "0.1 mean surface rate + fraction of runs diverged + mean fraction of the run lost) on training "
+              "0.1 mean surface rate + fraction of runs diverged + mean fraction of the run lost, and with "
+              "--calm-on 0.025 x the calm-air aileron peak to peak / 0.5 deg) on training "
               "runs of a campaign seed; writes a scenario file that "
               "inherits SCENARIO with the tuned gains (run it with aardock run FILE). Judge it with a "
               "campaign of another --seed that names the controller (aardock campaign FILE --controllers "
@@ -882,6 +890,12 @@ def build_parser() -> argparse.ArgumentParser:
     tu.add_argument("--also-train-on", default=None,
                     help="further scenarios of the same world flown with the same training runs, pooled "
                     "into one objective (comma-separated), e.g. --also-train-on case1-light-real")
+    tu.add_argument("--calm-on", default=None,
+                    help="a scenario of the same world without turbulence whose runs add the calm-air term "
+                    "(0.025 x mean aileron peak to peak / 0.5 deg) to the objective, e.g. --calm-on still-air-real")
+    tu.add_argument("--calm-runs", type=_int_type(1, 200), default=None,
+                    help="calm-air runs per trial with --calm-on (runs 0..N-1 of the training seed; default: 1), "
+                    "e.g. --calm-runs 1")
     tu.add_argument("--validate-runs", type=_int_type(0, 2000), default=0,
                     help="validation runs (runs 0..N-1 of campaign seed train seed + 1, in every training "
                     "scenario) on which the shipped trial is chosen among the --validate-top best; 0 (default): "

@@ -78,7 +78,18 @@ Procedure (the same for every controller, in code so that nobody tunes one by ha
    length T (rad; so the third term is a mean surface rate in rad/s, the control-activity
    penalty), D the fraction of runs that diverged and lost the fraction of the run a divergence
    cut off (0 for a run that did not diverge), which tells "diverged at 5 s" from "diverged at
-   90 s" where every trial diverges. A run that diverges counts R_max = 3 m and the activity it
+   90 s" where every trial diverges. With a calm-air scenario (``calm_on``: the same world without
+   turbulence, in the realistic world ``still-air-real``) J also has
+
+       + 0.025 mean(pp_calm) / 0.5 deg
+
+   with pp_calm the aileron's peak to peak over the metrics window of each calm-air run (runs
+   0..calm_runs-1 of the same campaign seed; a run that diverged or failed counts the aileron's
+   whole travel), 0.5 deg being the calm-air target asked of BHOSM in the realistic world. Added
+   after the realistic sets tuned without it moved their ailerons 2-8 deg peak to peak in calm
+   air (BHOSM 8.2 deg): in turbulence the activity term cannot tell a noise- or servo-driven
+   oscillation from the work of tracking the drogue, and a calm-air oscillation costs nothing in
+   success. A run that diverges counts R_max = 3 m and the activity it
    had; a run that failed (an exception) counts as diverged over the whole run. With D a
    diverged run costs 2 + lost (and the 3 m cap in the median) against 1 for a miss: without it,
    pooled training on the two realistic cases picked an LQR set that docked more often in the
@@ -131,6 +142,10 @@ RANGE_FACTOR = 4.0
 R_CAP_M = 3.0
 W_RMAX = 0.1
 W_ACTIVITY = 0.1
+# the calm-air term (step 4): W_CALM per CALM_PP_REF_RAD of calm-air aileron peak to peak
+W_CALM = 0.025
+CALM_PP_REF_RAD = math.radians(0.5)  # the calm-air target asked of BHOSM in the realistic world
+MAX_CALM_RUNS = 200
 
 # (section path, field) of each controller's free gains; "lqr" and "adrc": every field
 _OBSERVER_GAINS = ("Gamma_vk", "Gamma1", "Gamma2", "Gamma3", "Gamma4")  # observer_bw's order
@@ -259,8 +274,20 @@ def _is_int(scn: Scenario, key: str) -> bool:
     return isinstance(v, int) and not isinstance(v, bool)
 
 
-def objective_value(rows: list[dict], window_s: float, R0: float = 0.3, duration_s: float = 100.0) -> dict:
-    """J of the module docstring from campaign rows (``campaign._row``), and its parts."""
+def calm_aileron_pp_rad(row: dict, travel_rad: float) -> float:
+    """A calm-air run's aileron peak to peak over the metrics window (rad) for the calm term of J:
+    a run that diverged or failed, or whose figure is not finite, counts the whole travel."""
+    pp = row.get("aileron_pp_deg")
+    if row["diverged"] or row["status"] != "completed" or pp is None or not math.isfinite(pp):
+        return travel_rad
+    return min(math.radians(pp), travel_rad)
+
+
+def objective_value(rows: list[dict], window_s: float, R0: float = 0.3, duration_s: float = 100.0,
+                    calm_rows: list[dict] | None = None, aileron_travel_rad: float = math.inf) -> dict:
+    """J of the module docstring from campaign rows (``campaign._row``), and its parts; with
+    ``calm_rows`` (the calm-air runs, step 4) also the calm term, each calm run's aileron peak to
+    peak capped at ``aileron_travel_rad``."""
     if not rows:
         raise ValueError("no training runs")
     ok = [(not r["diverged"]) and r["status"] == "completed" and r["time_outside_R0_s"] == 0 for r in rows]
@@ -277,9 +304,16 @@ def objective_value(rows: list[dict], window_s: float, R0: float = 0.3, duration
     D = float(np.mean([bool(r["diverged"]) or f for r, f in zip(rows, failed, strict=True)]))
     J = ((1.0 - S) + W_RMAX * float(np.median(rmax)) / R0 + W_ACTIVITY * float(np.mean(act)) + D
          + float(np.mean(lost)))
-    return {"J": J, "success_rate": S, "R_max_median_m": float(np.median(rmax)),
-            "mean_surface_rate_radps": float(np.mean(act)), "diverged_fraction": D,
-            "lost_fraction": float(np.mean(lost))}
+    out = {"success_rate": S, "R_max_median_m": float(np.median(rmax)),
+           "mean_surface_rate_radps": float(np.mean(act)), "diverged_fraction": D,
+           "lost_fraction": float(np.mean(lost))}
+    if calm_rows is not None:
+        if not calm_rows:
+            raise ValueError("no calm-air runs")
+        pp = float(np.mean([calm_aileron_pp_rad(r, aileron_travel_rad) for r in calm_rows]))
+        J += W_CALM * pp / CALM_PP_REF_RAD
+        out["calm_aileron_pp_rad"] = pp
+    return {"J": J, **out}
 
 
 def _updates(params: dict) -> dict:
@@ -324,12 +358,50 @@ def _rejected(base: Scenario, controller: str, params: dict) -> str | None:
 
 
 def _trial_value(pool, base: Scenario, controller: str, params: dict, training, train_seed: int,
-                 train_runs: int, workers: int) -> dict:
-    """J and its parts for one trial's gains, pooled over the training scenarios."""
+                 train_runs: int, workers: int, calm=None) -> dict:
+    """J and its parts for one trial's gains, pooled over the training scenarios; ``calm``
+    (scenario, settled hose, runs, aileron travel in rad) adds the calm-air term of step 4,
+    flown on runs 0..runs-1 of the same campaign seed."""
     rows = [r for scn, hose_state in training
             for r in _evaluate(pool, scn, controller, params, train_seed, train_runs, hose_state, workers)]
+    calm_rows, travel = None, math.inf
+    if calm is not None:
+        calm_scn, calm_hose, calm_runs, travel = calm
+        calm_rows = _evaluate(pool, calm_scn, controller, params, train_seed, calm_runs, calm_hose, workers)
     return objective_value(rows, base.timing.duration_s - base.timing.metrics_start_s,
-                           duration_s=base.timing.duration_s)
+                           duration_s=base.timing.duration_s, calm_rows=calm_rows, aileron_travel_rad=travel)
+
+
+def aileron_travel_rad(scn: Scenario) -> float:
+    """The aileron's whole travel (upper - lower limit, rad) as the scenario flies it."""
+    from .receiver.aircraft import load_aircraft
+    from .sim.build import actuator_arrays
+
+    lo, hi, *_ = actuator_arrays(scn, load_aircraft(scn.receiver.aircraft))
+    return float(hi[0] - lo[0])
+
+
+def check_calm_scenario(base: Scenario, name, calm_runs: int) -> Scenario:
+    """The calm-air scenario of step 4: it flies the same world, timing and controller section as
+    the tuned scenario and no turbulence (the wake and bow wave may stay), so that its aileron
+    figure is the trial's own activity in calm air under the same sensors and servos."""
+    if isinstance(calm_runs, bool) or not isinstance(calm_runs, int) or not 1 <= calm_runs <= MAX_CALM_RUNS:
+        raise ValueError(f"calm_runs = {calm_runs!r} must be an integer in [1, {MAX_CALM_RUNS}]")
+    if isinstance(name, str):
+        name = name.strip()
+        if not name:
+            raise ValueError("--calm-on: an empty scenario name (name a scenario without turbulence, "
+                             "e.g. --calm-on still-air-real)")
+    try:
+        scn = load_scenario(name) if isinstance(name, (str, Path)) else name
+    except ValueError as exc:
+        raise ValueError(f"--calm-on {str(name)!r}: {exc}") from None
+    if scn.flows.turbulence != "none":
+        raise ValueError(f"--calm-on {scn.name!r}: its flows.turbulence is {scn.flows.turbulence!r}; the calm-air "
+                         "runs must fly with turbulence = \"none\" (e.g. --calm-on still-air-real)")
+    _check_same_setup(base, scn, "--calm-on", "the calm-air runs must fly the trial's controller in the tuned "
+                      "scenario's world")
+    return scn
 
 
 def _check_training_scenarios(base: Scenario, names) -> list[Scenario]:
@@ -337,8 +409,6 @@ def _check_training_scenarios(base: Scenario, names) -> list[Scenario]:
     tuned scenario (only the flows, hose and the like may differ), so that one objective pools
     their runs and the gains written out are the gains that flew; each is named once and is not
     the tuned scenario itself."""
-    from .io.results import world_of
-
     if isinstance(names, (str, Path, Scenario)):
         names = [names]
     out, seen = [], {base.name}
@@ -356,16 +426,23 @@ def _check_training_scenarios(base: Scenario, names) -> list[Scenario]:
             raise ValueError(f"--also-train-on {scn.name!r}: named twice or the tuned scenario itself "
                              "(its runs would count twice)")
         seen.add(scn.name)
-        for what, a, b in (("world", world_of(scn), world_of(base)),
-                           ("timing", scn.timing, base.timing),
-                           ("controller section", scn.controller, base.controller)):
-            if a != b:
-                shown = (f"{a!r}, the tuned scenario {base.name!r} has {b!r}" if what == "world" else
-                         f"differs from that of the tuned scenario {base.name!r}")
-                raise ValueError(f"--also-train-on {scn.name!r}: its {what} {'is ' if what == 'world' else ''}"
-                                 f"{shown} (the training runs must share one objective and one controller)")
+        _check_same_setup(base, scn, "--also-train-on", "the training runs must share one objective and one "
+                          "controller")
         out.append(scn)
     return out
+
+
+def _check_same_setup(base: Scenario, scn: Scenario, option: str, why: str) -> None:
+    """A scenario named by ``option`` flies the same world, timing and controller section as the
+    tuned scenario, or a one-line error says which differs and ``why`` it must not."""
+    from .io.results import world_of
+
+    for what, a, b in (("world", world_of(scn), world_of(base)), ("timing", scn.timing, base.timing),
+                       ("controller section", scn.controller, base.controller)):
+        if a != b:
+            shown = (f"{a!r}, the tuned scenario {base.name!r} has {b!r}" if what == "world" else
+                     f"differs from that of the tuned scenario {base.name!r}")
+            raise ValueError(f"{option} {scn.name!r}: its {what} {'is ' if what == 'world' else ''}{shown} ({why})")
 
 
 def choose_on_validation(parts: dict, trial_params: dict, top: int, value_of) -> tuple[int, list[dict]]:
@@ -387,7 +464,7 @@ def choose_on_validation(parts: dict, trial_params: dict, top: int, value_of) ->
 def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int = 20,
          train_seed: int = 1000, workers: int = 2, sampler_seed: int = 0, out: str | Path | None = None,
          progress: bool = True, command: str | None = None, also_train_on=(), validate_runs: int = 0,
-         validate_top: int = 5) -> dict:
+         validate_top: int = 5, calm_on=None, calm_runs: int = 1) -> dict:
     """Tune one controller's free gains by the protocol of the module docstring.
 
     ``also_train_on``: further scenarios of the same world (e.g. the light-turbulence case beside
@@ -398,7 +475,9 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
     trial's J, "trial_params": every trial's gains}. ``out`` writes the tuned scenario file
     (``.toml``). ``validate_runs`` > 0:
     the shipped trial is chosen among the ``validate_top`` best on validation runs (step 5;
-    "validation" in the result). Everything is checked before the first run.
+    "validation" in the result). ``calm_on``: a scenario without turbulence of the same world
+    whose runs 0..calm_runs-1 (of the training seed, and of the validation seed for validation)
+    add the calm-air term to J (step 4). Everything is checked before the first run.
     """
     import optuna
 
@@ -438,6 +517,14 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
     extra = _check_training_scenarios(base, also_train_on)
     for scn in extra:
         check_flight_condition(scn)
+    calm = None
+    if calm_on is None and calm_runs != 1:
+        raise ValueError(f"calm_runs = {calm_runs!r} needs a calm-air scenario (--calm-on, e.g. --calm-on "
+                         "still-air-real)")
+    if calm_on is not None:
+        calm_scn = check_calm_scenario(base, calm_on, calm_runs)
+        check_flight_condition(calm_scn)
+        calm = (calm_scn, settled_hose(calm_scn), calm_runs, aileron_travel_rad(calm_scn))
     space = {f"{s}.{f}": _bounds(base, s, f) for s, f in free_gains(base, controller)}
     training = [(base, settled_hose(base))] + [(scn, settled_hose(scn)) for scn in extra]
     t0 = time.perf_counter()
@@ -469,13 +556,13 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
                 parts[trial.number] = {"J": math.inf, "rejected": why}
                 trial_params[trial.number] = dict(params)
                 raise optuna.TrialPruned(why)
-            val = _trial_value(pool, base, controller, params, training, train_seed, train_runs, workers)
+            val = _trial_value(pool, base, controller, params, training, train_seed, train_runs, workers, calm)
             parts[trial.number] = val
             trial_params[trial.number] = dict(params)
             if progress:
                 best = min(p["J"] for p in parts.values())
                 print(f"trial {trial.number + 1}/{budget}: J = {val['J']:.4f} (success "
-                      f"{val['success_rate']:.2f}, median R_max {val['R_max_median_m']:.3f} m), best "
+                      f"{val['success_rate']:.2f}, median R_max {val['R_max_median_m']:.3f} m{_calm_text(val)}), best "
                       f"{best:.4f}, {time.perf_counter() - t0:.0f} s", flush=True)
             return val["J"]
 
@@ -486,7 +573,7 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
             chosen, cands = choose_on_validation(
                 parts, trial_params, validate_top,
                 lambda params: _trial_value(pool, base, controller, params, training, vseed, validate_runs,
-                                            workers))
+                                            workers, calm))
             validation = {"seed": vseed, "runs": validate_runs, "top": validate_top, "chosen": chosen,
                           "candidates": cands}
             if progress:
@@ -500,12 +587,18 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
               "objective": parts[chosen], "start": parts[0], "budget": budget, "validation": validation,
               "train_seed": train_seed, "train_runs": train_runs, "sampler_seed": sampler_seed,
               "also_train_on": [scn.name for scn in extra],
+              "calm_on": calm[0].name if calm else None, "calm_runs": calm_runs if calm else 0,
               "trials": [parts[i]["J"] for i in sorted(parts)],
               "trial_params": [trial_params[i] for i in sorted(trial_params)], "elapsed_s": time.perf_counter() - t0}
     if out is not None:
         out.write_text(tuned_scenario_toml(base, result, command))
         result["out"] = str(out)
     return result
+
+
+def _calm_text(parts: dict) -> str:
+    pp = parts.get("calm_aileron_pp_rad")
+    return "" if pp is None else f", calm aileron p-p {math.degrees(pp):.2f} deg"
 
 
 def tuned_scenario_toml(base: Scenario, result: dict, command: str | None) -> str:
@@ -522,9 +615,12 @@ def tuned_scenario_toml(base: Scenario, result: dict, command: str | None) -> st
         + (f", flown in {base.name} and in {', '.join(result['also_train_on'])}." if result.get("also_train_on")
            else "."),
         f"# Objective J = (1 - S) + {W_RMAX} median(min(R_max, {R_CAP_M} m))/R0 + {W_ACTIVITY} "
-        "mean surface rate (rad/s) + fraction of runs diverged + mean fraction of the run lost to divergence.",
-        f"# Start: J = {s['J']:.4f} (S = {s['success_rate']:.3f}); tuned: J = {o['J']:.4f} "
-        f"(S = {o['success_rate']:.3f}, median R_max {o['R_max_median_m']:.3f} m) on the training runs.",
+        "mean surface rate (rad/s) + fraction of runs diverged + mean fraction of the run lost to divergence"
+        + (f" + {W_CALM} mean calm-air aileron peak to peak / {math.degrees(CALM_PP_REF_RAD):g} deg (runs "
+           f"0..{result['calm_runs'] - 1} in {result['calm_on']}, no turbulence)." if result.get("calm_on") else "."),
+        f"# Start: J = {s['J']:.4f} (S = {s['success_rate']:.3f}{_calm_text(s)}); tuned: J = {o['J']:.4f} "
+        f"(S = {o['success_rate']:.3f}, median R_max {o['R_max_median_m']:.3f} m{_calm_text(o)}) on the training "
+        "runs.",
     ]
     v = result.get("validation")
     if v:
