@@ -8,9 +8,10 @@ part of it made ideal (the sensors, the actuators), then each tuned set judged o
 docs/REALISTIC-LIMITS.md makes one part ideal under the shipped realistic set, whose gains were
 tuned for the whole realistic world; a part made ideal there may help little only because those
 gains were chosen for it. Here each world gets its own gains by the same procedure as the shipped
-sets (aardock.tuning: Optuna CMA-ES, the same budget and objective, training runs 0..n-1 of
-campaign seed 1000), trained on case 2 alone (the shipped sets pool case 1 with it), without the
-validation step; each set is then flown on runs 0..m-1 of campaign seed 2027, disjoint from the
+sets (aardock.tuning: Optuna CMA-ES, the same budget and objective but for its calm-air term,
+training runs 0..n-1 of campaign seed 1000), trained on case 2 alone (the shipped sets pool case 1
+with it and weigh calm air), without the validation step; each set is then flown on runs 0..m-1
+of campaign seed 2027, disjoint from the
 training, validation (1001) and evaluation (2026) draws. A row with an ideal part is *not* a
 realistic result. Each tuning (about 4-5 min on 2 cores) is kept under build/limits_retuned/ and
 reused by the next call with the same budget and runs (--retune: tune again). --write puts the
@@ -116,11 +117,14 @@ def main():
     lines = ["# What limits BHOSM in case 2, with the gains retuned (`scripts/limits_retuned.py`)", "",
              "Generated; do not edit by hand. BHOSM in `" + CASE + "` (moderate turbulence at the paper's "
              "sigma), tuned again by the fair protocol (aardock.tuning; Optuna CMA-ES, sampler seed 0, "
-             f"{a.budget} trials, training runs 0..{a.train_runs - 1} of campaign seed {TRAIN_SEED}, the same "
-             "objective J) on case 2 alone, with no validation step, in the realistic world and with one of "
+             f"{a.budget} trials, training runs 0..{a.train_runs - 1} of campaign seed {TRAIN_SEED}, the "
+             "objective J without its calm-air term: this study asks what limits docking in case 2, and the "
+             "calm term trades docking for calm-air activity) on case 2 alone, with no validation step, in "
+             "the realistic world and with one of "
              "its parts made ideal; each tuned set flown on the held-out runs "
              f"0..{a.eval_runs - 1} of campaign seed {EVAL_SEED}, and beside it the shipped realistic set "
-             f"(`{SHIPPED}`, tuned on both realistic cases) on the same runs in the same world. Only the "
+             f"(`{SHIPPED}`, tuned on both realistic cases with the calm-air term) on the same runs in the "
+             "same world. Only the "
              "first row is the realistic world; the others say what the ideal part would be worth to a "
              "controller tuned for it. Success: R <= 0.3 m over the metrics window, no divergence (Wilson "
              "95 %); a diverged run counts as infinite R_max; surface rate: the mean aileron + elevator "

@@ -212,7 +212,9 @@ def comparison_section(cmp: dict, runs: int) -> list[str]:
          "surface rate + fraction of runs diverged + mean fraction of the run lost to divergence, on "
          "training runs of campaign seed 1000 in `case2-moderate` (paper's world) or in both "
          "`case2-moderate-real` and `case1-light-real` (realistic world: in the moderate case alone no "
-         "controller docks in any training run, so the success term would be flat). Budget, training "
+         "controller docks in any training run, so the success term would be flat), and in the realistic "
+         "world + 0.025 mean calm-air aileron peak to peak / 0.5 deg over one `still-air-real` run of the "
+         "same seed (the calm-air target asked of BHOSM; `aardock tune --calm-on`). Budget, training "
          "runs and the choice of the shipped trial, per world, as the tuned files' headers say:", ""]
     L += tuning_headers()
     L += ["", "The tuned sets ship as "

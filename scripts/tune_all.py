@@ -5,13 +5,24 @@
 
 For each world (the paper's: tuned on `case2-moderate`; the realistic one: on
 `case2-moderate-real` and `case1-light-real` together, because in the moderate case alone no
-controller docks in any training run, so the success term of the objective is flat there, with
-the calm-air term of `still-air-real`) and
+controller docks in any training run, so the success term of the objective is flat there) and
 each controller (bhosm, flc, lqr, adrc), ``aardock.tuning.tune``
 with the same budget, training runs (campaign seed 1000), validation runs (campaign seed 1001,
 when --validate-runs > 0: the shipped trial is chosen among the --validate-top best on them) and
 objective writes
-``src/aardock/data/scenarios/<scenario>-<controller>-tuned.toml``. Run it on purpose only (the
+``src/aardock/data/scenarios/<scenario>-<controller>-tuned.toml``.
+
+In the realistic world, where a calm-air aileron target is asked, the tuning has two stages of
+the same budget each, for every controller alike: stage 1 tunes without the calm-air term from
+the scenario's gains; stage 2 tunes with it (``aardock tune --calm-on still-air-real``) from stage
+1's gains, and its choice ships. Measured before: one stage with the calm term, from the
+scenario's gains (which diverge in the realistic world), shipped a BHOSM set that docked 57 of 60
+case1-light-real runs (turbulence seeds 6000-6059; median R_max 0.235 m) with a calm-air aileron
+of 5.7 deg peak to peak, where the set tuned without the term docked 59 (0.205 m) at 8.2 deg and
+a search with the term started from that set's gains found one that docked 59 (0.204 m) at
+4.8 deg: within 120 trials the search from a diverging start does not reach the region where
+the calm term can be traded at no cost in docking. Stage 1 is kept under build/tune_all/ and
+reused (--retune: tune it again). Run it on purpose only (the
 files are reference data): the comparison in docs/REPRODUCTION.md judges these sets on
 held-out seeds (campaign seed 2026).
 """
@@ -29,6 +40,7 @@ ALSO_TRAIN_ON = {"paper": [], "realistic": ["case1-light-real"]}
 # the calm-air term of the objective (aardock.tuning, step 4): in the realistic world, where the
 # calm-air target is asked; the paper's world keeps the objective its shipped sets were tuned on
 CALM_ON = {"paper": None, "realistic": "still-air-real"}
+CACHE = ROOT / "build" / "tune_all"
 CONTROLLERS = ("bhosm", "flc", "lqr", "adrc")
 TRAIN_SEED = 1000
 
@@ -44,8 +56,11 @@ def main():
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--only", default=None, help="comma-separated controllers")
     ap.add_argument("--worlds", default="paper,realistic")
+    ap.add_argument("--retune", action="store_true",
+                    help="tune stage 1 again instead of reusing build/tune_all/ (same budget and runs)")
     a = ap.parse_args()
-    from aardock.tuning import tune
+    from aardock.io.scenario import load_scenario
+    from aardock.tuning import _updates, tune, written_params
 
     folder = ROOT / "src" / "aardock" / "data" / "scenarios"
     summary = {}
@@ -61,13 +76,38 @@ def main():
             also_arg = f" --also-train-on {','.join(also)}" if also else ""
             val = (f" --validate-runs {a.validate_runs} --validate-top {a.validate_top}" if a.validate_runs
                    else "")
-            calm_arg = f" --calm-on {CALM_ON[world]}" if CALM_ON[world] else ""
-            cmd = (f"PYTHONPATH=src python scripts/tune_all.py --budget {a.budget} --train-runs "
-                   f"{a.train_runs}{val}{only} (aardock tune {scenario} --controller {c} --budget {a.budget} "
-                   f"--train-seeds {a.train_runs} --train-seed {TRAIN_SEED}{also_arg}{calm_arg}{val})")
-            r = tune(scenario, c, a.budget, train_runs=a.train_runs, train_seed=TRAIN_SEED,
-                     workers=a.workers, out=out, progress=False, command=cmd, also_train_on=also,
-                     validate_runs=a.validate_runs, validate_top=a.validate_top, calm_on=CALM_ON[world])
+            one = (f"aardock tune {scenario} --controller {c} --budget {a.budget} --train-seeds {a.train_runs} "
+                   f"--train-seed {TRAIN_SEED}{also_arg}{val}")
+            kw = dict(train_runs=a.train_runs, train_seed=TRAIN_SEED, workers=a.workers, progress=False,
+                      also_train_on=also, validate_runs=a.validate_runs, validate_top=a.validate_top)
+            calm = CALM_ON[world]
+            prefix = (f"PYTHONPATH=src python scripts/tune_all.py --budget {a.budget} --train-runs {a.train_runs}"
+                      f"{val}{only}")
+            if calm is None:
+                r = tune(scenario, c, a.budget, out=out, command=f"{prefix} ({one})", **kw)
+            else:
+                # stage 1: the objective without the calm term, from the scenario's gains (kept under
+                # build/tune_all/ and reused: it is deterministic in its arguments); stage 2: the same
+                # budget with the calm term, from stage 1's gains (module docstring)
+                cached = CACHE / f"{world}-{c}-b{a.budget}-t{a.train_runs}-v{a.validate_runs}-{a.validate_top}.json"
+                if cached.is_file() and not a.retune:
+                    first = json.loads(cached.read_text())
+                else:
+                    first = tune(scenario, c, a.budget, **kw)
+                    first = {k: first[k] for k in ("params", "start", "objective")}
+                    CACHE.mkdir(parents=True, exist_ok=True)
+                    cached.write_text(json.dumps(first))
+                print(f"{world} {c}, stage 1: J {first['start']['J']:.4f} -> {first['objective']['J']:.4f}",
+                      flush=True)
+                cmd = (f"{prefix}, in two stages of {a.budget} trials (stage 1: {one} --out stage1.toml; stage 2, "
+                       f"from stage 1's gains: {one.replace(f'tune {scenario} ', 'tune stage1.toml ')} --calm-on "
+                       f"{calm}); stage 1 reached J = {first['objective']['J']:.4f} (S = "
+                       f"{first['objective']['success_rate']:.3f}) without the calm term, and its gains are the "
+                       "start below")
+                # as stage1.toml writes them (6 significant digits), so that the command above repeats it
+                start = load_scenario(scenario).with_updates(
+                    controller={"kind": c, **_updates(written_params(first["params"]))})
+                r = tune(start, c, a.budget, out=out, command=cmd, calm_on=calm, **kw)
             summary[f"{world}/{c}"] = {"start": r["start"], "best": r["objective"], "params": r["params"],
                                        "validation": r["validation"], "elapsed_s": r["elapsed_s"],
                                        "trials": r["trials"], "trial_params": r["trial_params"]}

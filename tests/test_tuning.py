@@ -262,7 +262,6 @@ def test_also_train_on_pools_the_runs_of_both_scenarios(tmp_path):
     (["nosuch"], "--also-train-on 'nosuch': unknown scenario 'nosuch'"),
     (["case1-light-mil", " "], "--also-train-on: an empty scenario name"),
     (["case1-light"], "--also-train-on 'case1-light': named twice or the tuned scenario itself"),
-    (["case2-moderate-lqr-tuned"], "--also-train-on 'case2-moderate-lqr-tuned': its controller section differs"),
 ])
 def test_also_train_on_is_checked_before_any_run(also, msg):
     with pytest.raises(ValueError, match=msg.replace("(", r"\(")):
@@ -337,10 +336,22 @@ def test_the_calm_scenario_is_checked_before_any_run(calm, runs, msg):
         tune(load_scenario("case1-light"), "flc", budget=1, progress=False, calm_on=calm, calm_runs=runs)
 
 
-def test_the_calm_scenario_must_fly_the_same_controller_section():
-    calm = _short().with_updates(name="c", flows={"turbulence": "none"}, controller={"gains": {"H1": 0.5}})
-    with pytest.raises(ValueError, match="--calm-on 'c': its controller section differs"):
-        tune(_short(), "flc", budget=1, progress=False, calm_on=calm)
+def test_training_and_calm_scenarios_fly_the_tuned_scenarios_controller_section():
+    """An --also-train-on or --calm-on scenario with other gains flies the tuned scenario's
+    controller section (the gains written out are the gains that flew): trial 0's J is the same
+    as with scenarios that carry the tuned scenario's section themselves."""
+    from aardock.tuning import check_calm_scenario
+
+    a = _short()
+    other = {"gains": {"H1": 0.5, "observer_bw": 7.0}}
+    b = a.with_updates(name="b", flows={"seed": 5}, controller=other)
+    calm = a.with_updates(name="c", flows={"turbulence": "none"}, controller=other)
+    assert check_calm_scenario(a, calm, 1).controller == a.controller
+    r1 = tune(a, "flc", budget=1, train_runs=1, workers=1, progress=False, also_train_on=[b], calm_on=calm)
+    b0, calm0 = b.with_updates(controller=a.controller), calm.with_updates(controller=a.controller)
+    assert b0.controller == a.controller != b.controller
+    r0 = tune(a, "flc", budget=1, train_runs=1, workers=1, progress=False, also_train_on=[b0], calm_on=calm0)
+    assert r1["trials"] == r0["trials"]
 
 
 def test_an_implicit_bhosm_has_no_boundary_layer_to_tune():
@@ -440,9 +451,9 @@ def test_tuning_with_validation_ships_the_chosen_trial_and_says_so(tmp_path, mon
     real = tuning._trial_value
     seeds = []
 
-    def disagreeing(pool, base, controller, params, training, seed, runs, workers):
+    def disagreeing(pool, base, controller, params, training, seed, runs, workers, calm=None):
         seeds.append((seed, runs))
-        v = real(pool, base, controller, params, training, seed if seed == 1000 else 1000, runs, workers)
+        v = real(pool, base, controller, params, training, seed if seed == 1000 else 1000, runs, workers, calm)
         return v if seed == 1000 else dict(v, J=-v["J"])
 
     monkeypatch.setattr(tuning, "_trial_value", disagreeing)

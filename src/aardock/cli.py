@@ -888,11 +888,13 @@ def build_parser() -> argparse.ArgumentParser:
                     help="training runs per trial (runs 0..N-1 of the training campaign seed; default: 20), "
                     "e.g. --train-seeds 20")
     tu.add_argument("--also-train-on", default=None,
-                    help="further scenarios of the same world flown with the same training runs, pooled "
-                    "into one objective (comma-separated), e.g. --also-train-on case1-light-real")
+                    help="further scenarios of the same world flown with the same training runs and SCENARIO's "
+                    "controller section, pooled into one objective (comma-separated), e.g. --also-train-on "
+                    "case1-light-real")
     tu.add_argument("--calm-on", default=None,
-                    help="a scenario of the same world without turbulence whose runs add the calm-air term "
-                    "(0.025 x mean aileron peak to peak / 0.5 deg) to the objective, e.g. --calm-on still-air-real")
+                    help="a scenario of the same world without turbulence whose runs, flown with SCENARIO's "
+                    "controller section, add the calm-air term (0.025 x mean aileron peak to peak / 0.5 deg) to "
+                    "the objective, e.g. --calm-on still-air-real")
     tu.add_argument("--calm-runs", type=_int_type(1, 200), default=None,
                     help="calm-air runs per trial with --calm-on (runs 0..N-1 of the training seed; default: 1), "
                     "e.g. --calm-runs 1")

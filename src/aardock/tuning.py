@@ -382,9 +382,10 @@ def aileron_travel_rad(scn: Scenario) -> float:
 
 
 def check_calm_scenario(base: Scenario, name, calm_runs: int) -> Scenario:
-    """The calm-air scenario of step 4: it flies the same world, timing and controller section as
-    the tuned scenario and no turbulence (the wake and bow wave may stay), so that its aileron
-    figure is the trial's own activity in calm air under the same sensors and servos."""
+    """The calm-air scenario of step 4: it flies the same world and timing as the tuned scenario,
+    its controller section (``_with_same_setup``) and no turbulence (the wake and bow wave may
+    stay), so that its aileron figure is the trial's own activity in calm air under the same
+    sensors and servos."""
     if isinstance(calm_runs, bool) or not isinstance(calm_runs, int) or not 1 <= calm_runs <= MAX_CALM_RUNS:
         raise ValueError(f"calm_runs = {calm_runs!r} must be an integer in [1, {MAX_CALM_RUNS}]")
     if isinstance(name, str):
@@ -399,16 +400,14 @@ def check_calm_scenario(base: Scenario, name, calm_runs: int) -> Scenario:
     if scn.flows.turbulence != "none":
         raise ValueError(f"--calm-on {scn.name!r}: its flows.turbulence is {scn.flows.turbulence!r}; the calm-air "
                          "runs must fly with turbulence = \"none\" (e.g. --calm-on still-air-real)")
-    _check_same_setup(base, scn, "--calm-on", "the calm-air runs must fly the trial's controller in the tuned "
-                      "scenario's world")
-    return scn
+    return _with_same_setup(base, scn, "--calm-on", "the calm-air runs must fly the tuned scenario's world")
 
 
 def _check_training_scenarios(base: Scenario, names) -> list[Scenario]:
-    """The extra training scenarios: each must fly the same world, timing and controller as the
-    tuned scenario (only the flows, hose and the like may differ), so that one objective pools
-    their runs and the gains written out are the gains that flew; each is named once and is not
-    the tuned scenario itself."""
+    """The extra training scenarios: each must fly the same world and timing as the tuned scenario
+    (only the flows, hose and the like may differ), so that one objective pools their runs, and
+    flies its controller section (``_with_same_setup``); each is named once and is not the tuned
+    scenario itself."""
     if isinstance(names, (str, Path, Scenario)):
         names = [names]
     out, seen = [], {base.name}
@@ -426,23 +425,29 @@ def _check_training_scenarios(base: Scenario, names) -> list[Scenario]:
             raise ValueError(f"--also-train-on {scn.name!r}: named twice or the tuned scenario itself "
                              "(its runs would count twice)")
         seen.add(scn.name)
-        _check_same_setup(base, scn, "--also-train-on", "the training runs must share one objective and one "
-                          "controller")
-        out.append(scn)
+        out.append(_with_same_setup(base, scn, "--also-train-on", "the training runs must share one objective"))
     return out
 
 
-def _check_same_setup(base: Scenario, scn: Scenario, option: str, why: str) -> None:
-    """A scenario named by ``option`` flies the same world, timing and controller section as the
-    tuned scenario, or a one-line error says which differs and ``why`` it must not."""
+def _with_same_setup(base: Scenario, scn: Scenario, option: str, why: str) -> Scenario:
+    """A scenario named by ``option``, flying the tuned scenario's controller section (its own is
+    replaced: the gains written out are the gains that flew, and the fields that are not tuned are
+    the tuned scenario's); it must fly the same world and timing, or a one-line error says which
+    differs and ``why`` it must not."""
     from .io.results import world_of
 
-    for what, a, b in (("world", world_of(scn), world_of(base)), ("timing", scn.timing, base.timing),
-                       ("controller section", scn.controller, base.controller)):
+    for what, a, b in (("world", world_of(scn), world_of(base)), ("timing", scn.timing, base.timing)):
         if a != b:
             shown = (f"{a!r}, the tuned scenario {base.name!r} has {b!r}" if what == "world" else
                      f"differs from that of the tuned scenario {base.name!r}")
             raise ValueError(f"{option} {scn.name!r}: its {what} {'is ' if what == 'world' else ''}{shown} ({why})")
+    if scn.controller == base.controller:
+        return scn
+    try:
+        return scn.with_updates(controller=base.controller)
+    except ValueError as exc:
+        raise ValueError(f"{option} {scn.name!r} with the controller section of the tuned scenario "
+                         f"{base.name!r}: {str(exc).strip().splitlines()[0]}") from None
 
 
 def choose_on_validation(parts: dict, trial_params: dict, top: int, value_of) -> tuple[int, list[dict]]:
@@ -596,6 +601,11 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
     return result
 
 
+def written_params(params: dict) -> dict:
+    """Tuned gains as the scenario file writes them: a float to 6 significant digits."""
+    return {k: v if isinstance(v, (int, str)) else float(f"{v:.6g}") for k, v in params.items()}
+
+
 def _calm_text(parts: dict) -> str:
     pp = parts.get("calm_aileron_pp_rad")
     return "" if pp is None else f", calm aileron p-p {math.degrees(pp):.2f} deg"
@@ -637,8 +647,7 @@ def tuned_scenario_toml(base: Scenario, result: dict, command: str | None) -> st
     body = {"base": base.name, "name": f"{base.name}-{c}-tuned",
             "description": f"{base.description} [{c} tuned: {result['budget']} trials, train seed "
                            f"{result['train_seed']}]",
-            "controller": {"kind": c, **_updates({k: v if isinstance(v, (int, str)) else float(f"{v:.6g}")
-                                                  for k, v in result["params"].items()})}}
+            "controller": {"kind": c, **_updates(written_params(result["params"]))}}
     return "\n".join(head) + "\n" + tomli_w.dumps(body)
 
 
