@@ -253,8 +253,8 @@ def main():
               "(`drogue_rate_weight = 1`, the paper; the tuned weight is in the tuned file). "
               "'surface rate': the mean over the runs of the aileron's and elevator's total variation "
               "over the metrics window per second, the tuning objective's activity term (docs: "
-              "aardock.tuning, step 4); the paired test is on R_max only, the tuning also weighs this "
-              "and success.", "",
+              "aardock.tuning, step 4); the paired test is on R_max only, the tuning also weighs this, "
+              "success and, in the realistic world, the calm-air aileron.", "",
               "| variant | controller | case | success | median R_max (m) | diverged | surface rate (rad/s) "
               "| worse / better than tuned | p |",
               "|---|---|---|---|---|---|---|---|---|"]
