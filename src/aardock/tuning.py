@@ -86,10 +86,11 @@ Procedure (the same for every controller, in code so that nobody tunes one by ha
    with pp_calm the aileron's peak to peak over the metrics window of each calm-air run (runs
    0..calm_runs-1 of the same campaign seed; a run that diverged or failed counts the aileron's
    whole travel), 0.5 deg being the calm-air target asked of BHOSM in the realistic world. Added
-   after the realistic sets tuned without it moved their ailerons 2-8 deg peak to peak in calm
-   air (BHOSM 8.2 deg): in turbulence the activity term cannot tell a noise- or servo-driven
-   oscillation from the work of tracking the drogue, and a calm-air oscillation costs nothing in
-   success. A run that diverges counts R_max = 3 m and the activity it
+   after the realistic sets tuned without it moved their ailerons 2-14 deg peak to peak in calm
+   air (BHOSM 8.2, FLC 13.5, ADRC 8.1, LQR 2.1 deg): in turbulence the activity term cannot tell
+   a noise- or servo-driven oscillation from the work of tracking the drogue, and a calm-air
+   oscillation costs nothing in success. scripts/tune_all.py applies it in a second stage, from
+   the gains tuned without it (its docstring says why). A run that diverges counts R_max = 3 m and the activity it
    had; a run that failed (an exception) counts as diverged over the whole run. With D a
    diverged run costs 2 + lost (and the 3 m cap in the median) against 1 for a miss: without it,
    pooled training on the two realistic cases picked an LQR set that docked more often in the
@@ -381,6 +382,19 @@ def aileron_travel_rad(scn: Scenario) -> float:
     return float(hi[0] - lo[0])
 
 
+def _named_scenario(name, option: str, hint: str) -> Scenario:
+    """The scenario an option names (a shipped name, a .toml path or a Scenario); an empty name or
+    one that does not load is a one-line error under the option."""
+    if isinstance(name, str):
+        name = name.strip()
+        if not name:
+            raise ValueError(f"{option}: an empty scenario name ({hint})")
+    try:
+        return load_scenario(name) if isinstance(name, (str, Path)) else name
+    except ValueError as exc:
+        raise ValueError(f"{option} {str(name)!r}: {exc}") from None
+
+
 def check_calm_scenario(base: Scenario, name, calm_runs: int) -> Scenario:
     """The calm-air scenario of step 4: it flies the same world and timing as the tuned scenario,
     its controller section (``_with_same_setup``) and no turbulence (the wake and bow wave may
@@ -388,15 +402,7 @@ def check_calm_scenario(base: Scenario, name, calm_runs: int) -> Scenario:
     sensors and servos."""
     if isinstance(calm_runs, bool) or not isinstance(calm_runs, int) or not 1 <= calm_runs <= MAX_CALM_RUNS:
         raise ValueError(f"calm_runs = {calm_runs!r} must be an integer in [1, {MAX_CALM_RUNS}]")
-    if isinstance(name, str):
-        name = name.strip()
-        if not name:
-            raise ValueError("--calm-on: an empty scenario name (name a scenario without turbulence, "
-                             "e.g. --calm-on still-air-real)")
-    try:
-        scn = load_scenario(name) if isinstance(name, (str, Path)) else name
-    except ValueError as exc:
-        raise ValueError(f"--calm-on {str(name)!r}: {exc}") from None
+    scn = _named_scenario(name, "--calm-on", "name a scenario without turbulence, e.g. --calm-on still-air-real")
     if scn.flows.turbulence != "none":
         raise ValueError(f"--calm-on {scn.name!r}: its flows.turbulence is {scn.flows.turbulence!r}; the calm-air "
                          "runs must fly with turbulence = \"none\" (e.g. --calm-on still-air-real)")
@@ -412,15 +418,8 @@ def _check_training_scenarios(base: Scenario, names) -> list[Scenario]:
         names = [names]
     out, seen = [], {base.name}
     for name in names:
-        if isinstance(name, str):
-            name = name.strip()
-            if not name:
-                raise ValueError("--also-train-on: an empty scenario name (write names separated by commas, "
-                                 "e.g. --also-train-on case1-light-real)")
-        try:
-            scn = load_scenario(name) if isinstance(name, (str, Path)) else name
-        except ValueError as exc:
-            raise ValueError(f"--also-train-on {str(name)!r}: {exc}") from None
+        scn = _named_scenario(name, "--also-train-on", "write names separated by commas, e.g. --also-train-on "
+                              "case1-light-real")
         if scn.name in seen:
             raise ValueError(f"--also-train-on {scn.name!r}: named twice or the tuned scenario itself "
                              "(its runs would count twice)")
