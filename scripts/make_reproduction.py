@@ -293,8 +293,9 @@ def targets_section(cmp: dict) -> list[str]:
         L.append(f"- `{sname}`, BHOSM {rate(b)} against {c.upper()} {rate(s)}: {verdict}.")
     ref = cmp.get(("paper", "case2-moderate", "bhosm"))
     L += ["", "What limits them is measured elsewhere: `docs/REALISTIC-LIMITS.md` makes each imperfection "
-          "of the realistic world ideal in turn (the relative navigation's noise, bias and latency decide "
-          "`case1-light-real`), `docs/LIMIT-CYCLE.md` measures the calm-air oscillation against its "
+          "of the realistic world ideal in turn under the realistic tuned BHOSM set (docking and the "
+          "calm-air aileron alike) and measures the calm-air noise floor of the INS velocity, "
+          "`docs/LIMIT-CYCLE.md` measures the calm-air oscillation against its "
           "remedies, and the drogue's demanded acceleration against the receiver's is in "
           "`docs/REALISTIC-LIMITS.md`."
           + (f" In the paper's world, with every actuator, sensor and delay ideal, the tuned BHOSM docks "
