@@ -104,7 +104,8 @@ def main():
                        f"{calm}); stage 1 reached J = {first['objective']['J']:.4f} (S = "
                        f"{first['objective']['success_rate']:.3f}) without the calm term, and its gains are the "
                        "start below")
-                # as stage1.toml writes them (6 significant digits), so that the command above repeats it
+                # as stage1.toml writes them (6 significant digits): the two commands above start stage 2 from
+                # the same gains
                 start = load_scenario(scenario).with_updates(
                     controller={"kind": c, **_updates(written_params(first["params"]))})
                 r = tune(start, c, a.budget, out=out, command=cmd, calm_on=calm, **kw)
