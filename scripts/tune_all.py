@@ -22,7 +22,8 @@ of 5.7 deg peak to peak, where the set tuned without the term docked 59 (0.205 m
 a search with the term started from that set's gains found one that docked 59 (0.204 m) at
 4.8 deg: within 120 trials the search from a diverging start does not reach the region where
 the calm term can be traded at no cost in docking. Stage 1 is kept under build/tune_all/ and
-reused (--retune: tune it again). Run it on purpose only (the
+reused for the same scenarios and package version (--retune: tune it again, e.g. after a change
+of the code). Run it on purpose only (the
 files are reference data): the comparison in docs/REPRODUCTION.md judges these sets on
 held-out seeds (campaign seed 2026).
 """
@@ -59,6 +60,7 @@ def main():
     ap.add_argument("--retune", action="store_true",
                     help="tune stage 1 again instead of reusing build/tune_all/ (same budget and runs)")
     a = ap.parse_args()
+    import aardock
     from aardock.io.scenario import load_scenario
     from aardock.tuning import _updates, tune, written_params
 
@@ -90,11 +92,14 @@ def main():
                 # build/tune_all/ and reused: it is deterministic in its arguments); stage 2: the same
                 # budget with the calm term, from stage 1's gains (module docstring)
                 cached = CACHE / f"{world}-{c}-b{a.budget}-t{a.train_runs}-v{a.validate_runs}-{a.validate_top}.json"
-                if cached.is_file() and not a.retune:
-                    first = json.loads(cached.read_text())
-                else:
+                # reused only for the same scenarios and package version (after a change of the code
+                # itself, pass --retune)
+                key = {"version": aardock.__version__,
+                       "scenarios": [load_scenario(n).model_dump_json() for n in [scenario, *also]]}
+                first = json.loads(cached.read_text()) if cached.is_file() and not a.retune else {}
+                if first.get("key") != key:
                     first = tune(scenario, c, a.budget, **kw)
-                    first = {k: first[k] for k in ("params", "start", "objective")}
+                    first = {"key": key, **{k: first[k] for k in ("params", "start", "objective")}}
                     CACHE.mkdir(parents=True, exist_ok=True)
                     cached.write_text(json.dumps(first))
                 print(f"{world} {c}, stage 1: J {first['start']['J']:.4f} -> {first['objective']['J']:.4f}",
@@ -102,8 +107,9 @@ def main():
                 cmd = (f"{prefix}, in two stages of {a.budget} trials (stage 1: {one} --out stage1.toml; stage 2, "
                        f"from stage 1's gains: {one.replace(f'tune {scenario} ', 'tune stage1.toml ')} --calm-on "
                        f"{calm}); stage 1 reached J = {first['objective']['J']:.4f} (S = "
-                       f"{first['objective']['success_rate']:.3f}) without the calm term, and its gains are the "
-                       "start below")
+                       f"{first['objective']['success_rate']:.3f}) without the calm term, and its gains as "
+                       "written to 6 digits are the start below (the runs can feel the last digits: the start's "
+                       "J is that of the written gains)")
                 # as stage1.toml writes them (6 significant digits): the two commands above start stage 2 from
                 # the same gains
                 start = load_scenario(scenario).with_updates(

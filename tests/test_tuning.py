@@ -293,6 +293,8 @@ def test_the_calm_term_adds_the_calm_runs_aileron_peak_to_peak():
     assert one["J"] - plain["J"] == pytest.approx(0.025 * 4.0)  # 2 deg = four targets of 0.5 deg
     with pytest.raises(ValueError, match="no calm-air runs"):
         objective_value([row], window_s=70.0, calm_rows=[])
+    with pytest.raises(ValueError, match="need the aileron's travel"):
+        objective_value([row], window_s=70.0, calm_rows=calm)
 
 
 def test_tuning_with_a_calm_scenario_flies_its_runs_in_every_trial(tmp_path):
@@ -302,20 +304,31 @@ def test_tuning_with_a_calm_scenario_flies_its_runs_in_every_trial(tmp_path):
     from aardock.campaign import Dispersions, run_batch, settled_hose
     from aardock.tuning import _updates, aileron_travel_rad
 
-    a, calm = _short(), _short().with_updates(name="tune-short-calm", flows={"turbulence": "none"})
+    # the realistic world: its sensor noise differs from run to run and seed to seed, so a wrong
+    # run index or seed of the calm runs changes J
+    a = _short_real()
+    calm = a.with_updates(name="tune-short-calm", flows={"turbulence": "none"})
     r = tune(a, "flc", budget=2, train_runs=1, workers=1, progress=False, calm_on=calm, calm_runs=2,
-             out=tmp_path / "t.toml")
+             validate_runs=1, validate_top=2, out=tmp_path / "t.toml")
     window = a.timing.duration_s - a.timing.metrics_start_s
-    for trial in (0, 1):
+    d = Dispersions().model_dump_json()
+
+    def value(trial, seed):
         g = {"kind": "flc", **_updates(r["trial_params"][trial])}
         sa, sc = a.with_updates(controller=g), calm.with_updates(controller=g)
-        d = Dispersions().model_dump_json()
-        rows = run_batch(sa.model_dump_json(), d, 1000, [(0, "flc")], settled_hose(sa))
-        calm_rows = run_batch(sc.model_dump_json(), d, 1000, [(0, "flc"), (1, "flc")], settled_hose(sc))
-        v = objective_value(rows, window, duration_s=a.timing.duration_s, calm_rows=calm_rows,
-                            aileron_travel_rad=aileron_travel_rad(calm))
+        rows = run_batch(sa.model_dump_json(), d, seed, [(0, "flc")], settled_hose(sa))
+        calm_rows = run_batch(sc.model_dump_json(), d, seed, [(0, "flc"), (1, "flc")], settled_hose(sc))
+        assert calm_rows[0]["aileron_pp_deg"] != calm_rows[1]["aileron_pp_deg"]
+        return objective_value(rows, window, duration_s=a.timing.duration_s, calm_rows=calm_rows,
+                               aileron_travel_rad=aileron_travel_rad(calm))
+
+    for trial in (0, 1):
+        v = value(trial, 1000)
         assert r["trials"][trial] == pytest.approx(v["J"], rel=1e-12), trial
         assert v["calm_aileron_pp_rad"] > 0.0
+    # the validation runs fly the calm runs of the validation seed too
+    for c in r["validation"]["candidates"]:
+        assert c["validation_J"] == pytest.approx(value(c["trial"], 1001)["J"], rel=1e-12)
     assert r["calm_on"] == "tune-short-calm" and r["calm_runs"] == 2
     text = (tmp_path / "t.toml").read_text()
     assert "+ 0.025 mean calm-air aileron peak to peak / 0.5 deg (runs 0..1 in tune-short-calm" in text
@@ -334,6 +347,32 @@ def test_tuning_with_a_calm_scenario_flies_its_runs_in_every_trial(tmp_path):
 def test_the_calm_scenario_is_checked_before_any_run(calm, runs, msg):
     with pytest.raises(ValueError, match=msg):
         tune(load_scenario("case1-light"), "flc", budget=1, progress=False, calm_on=calm, calm_runs=runs)
+
+
+def test_a_training_scenario_that_flies_the_tuned_one_again_is_refused():
+    """With the tuned scenario's controller section, a tuned file of the same scenario flies its
+    very runs (only the name differs): counted twice, so refused before any run."""
+    with pytest.raises(ValueError, match="--also-train-on 'case2-moderate-real-lqr-tuned': with the tuned "
+                                         "scenario's controller section it flies exactly the tuned scenario"):
+        tune(load_scenario("case2-moderate-real"), "flc", budget=1, progress=False,
+             also_train_on=["case2-moderate-real-lqr-tuned"])
+    a = _short()
+    with pytest.raises(ValueError, match="--also-train-on 'b2': .* flies exactly the tuned scenario or another"):
+        tune(a, "flc", budget=1, progress=False,
+             also_train_on=[a.with_updates(name="b1", flows={"seed": 5}), a.with_updates(name="b2", flows={"seed": 5})])
+
+
+@pytest.mark.parametrize("section, updates", [
+    ("navigation", {"navigation": {"filter": "none"}}),
+    ("sensors", {"sensors": {"model": "ideal"}}),
+    ("actuators", {"actuators": {"model": "ideal"}}),
+])
+def test_a_calm_scenario_must_fly_the_tuned_scenarios_sensors_servos_and_filter(section, updates):
+    """A trial's drogue_rate = "navigation" needs the tuned scenario's filter (it failed mid-tuning
+    before this check), and the calm figure means the tuned world's sensors and servos."""
+    calm = load_scenario("still-air-real").with_updates(name="c", **updates)
+    with pytest.raises(ValueError, match=f"--calm-on 'c': its {section} differs from that of the tuned scenario"):
+        tune(load_scenario("case2-moderate-real"), "flc", budget=1, progress=False, calm_on=calm)
 
 
 def test_training_and_calm_scenarios_fly_the_tuned_scenarios_controller_section():

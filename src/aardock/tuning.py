@@ -311,6 +311,9 @@ def objective_value(rows: list[dict], window_s: float, R0: float = 0.3, duration
     if calm_rows is not None:
         if not calm_rows:
             raise ValueError("no calm-air runs")
+        if not math.isfinite(aileron_travel_rad):
+            raise ValueError("calm-air runs need the aileron's travel (aileron_travel_rad), the charge of a "
+                             "diverged one")
         pp = float(np.mean([calm_aileron_pp_rad(r, aileron_travel_rad) for r in calm_rows]))
         J += W_CALM * pp / CALM_PP_REF_RAD
         out["calm_aileron_pp_rad"] = pp
@@ -382,6 +385,11 @@ def aileron_travel_rad(scn: Scenario) -> float:
     return float(hi[0] - lo[0])
 
 
+def _runs_key(scn: Scenario) -> str:
+    """What decides a scenario's runs: every field but its name and description."""
+    return scn.model_dump_json(exclude={"name", "description"})
+
+
 def _named_scenario(name, option: str, hint: str) -> Scenario:
     """The scenario an option names (a shipped name, a .toml path or a Scenario); an empty name or
     one that does not load is a one-line error under the option."""
@@ -416,26 +424,34 @@ def _check_training_scenarios(base: Scenario, names) -> list[Scenario]:
     scenario itself."""
     if isinstance(names, (str, Path, Scenario)):
         names = [names]
-    out, seen = [], {base.name}
+    out, seen, flown = [], {base.name}, {_runs_key(base)}
     for name in names:
         scn = _named_scenario(name, "--also-train-on", "write names separated by commas, e.g. --also-train-on "
                               "case1-light-real")
+        if scn.name not in seen and _runs_key(scn.with_updates(controller=base.controller)) in flown:
+            raise ValueError(f"--also-train-on {scn.name!r}: with the tuned scenario's controller section it "
+                             "flies exactly the tuned scenario or another one named (its runs would count twice)")
         if scn.name in seen:
             raise ValueError(f"--also-train-on {scn.name!r}: named twice or the tuned scenario itself "
                              "(its runs would count twice)")
         seen.add(scn.name)
         out.append(_with_same_setup(base, scn, "--also-train-on", "the training runs must share one objective"))
+        flown.add(_runs_key(out[-1]))
     return out
 
 
 def _with_same_setup(base: Scenario, scn: Scenario, option: str, why: str) -> Scenario:
     """A scenario named by ``option``, flying the tuned scenario's controller section (its own is
     replaced: the gains written out are the gains that flew, and the fields that are not tuned are
-    the tuned scenario's); it must fly the same world and timing, or a one-line error says which
-    differs and ``why`` it must not."""
+    the tuned scenario's); it must fly the same world, timing, receiver, actuators, sensors and
+    navigation (so every trial's gains fly in it: a free choice such as ``drogue_rate`` needs the
+    tuned scenario's navigation filter), or a one-line error says which differs and ``why`` it
+    must not."""
     from .io.results import world_of
 
-    for what, a, b in (("world", world_of(scn), world_of(base)), ("timing", scn.timing, base.timing)):
+    for what, a, b in (("world", world_of(scn), world_of(base)), ("timing", scn.timing, base.timing),
+                       ("receiver", scn.receiver, base.receiver), ("actuators", scn.actuators, base.actuators),
+                       ("sensors", scn.sensors, base.sensors), ("navigation", scn.navigation, base.navigation)):
         if a != b:
             shown = (f"{a!r}, the tuned scenario {base.name!r} has {b!r}" if what == "world" else
                      f"differs from that of the tuned scenario {base.name!r}")
@@ -445,8 +461,9 @@ def _with_same_setup(base: Scenario, scn: Scenario, option: str, why: str) -> Sc
     try:
         return scn.with_updates(controller=base.controller)
     except ValueError as exc:
+        why_not = "; ".join(line.strip() for line in str(exc).strip().splitlines() if line.strip())
         raise ValueError(f"{option} {scn.name!r} with the controller section of the tuned scenario "
-                         f"{base.name!r}: {str(exc).strip().splitlines()[0]}") from None
+                         f"{base.name!r}: {why_not}") from None
 
 
 def choose_on_validation(parts: dict, trial_params: dict, top: int, value_of) -> tuple[int, list[dict]]:
