@@ -90,12 +90,12 @@ Procedure (the same for every controller, in code so that nobody tunes one by ha
    air (BHOSM 8.2, FLC 13.5, ADRC 8.1, LQR 2.1 deg): in turbulence the activity term cannot tell
    a noise- or servo-driven oscillation from the work of tracking the drogue, and a calm-air
    oscillation costs nothing in success. scripts/tune_all.py applies it in a second stage, from
-   the gains tuned without it (its docstring says why). A run that diverges counts R_max = 3 m and the activity it
-   had; a run that failed (an exception) counts as diverged over the whole run. With D a
-   diverged run costs 2 + lost (and the 3 m cap in the median) against 1 for a miss: without it,
-   pooled training on the two realistic cases picked an LQR set that docked more often in the
-   moderate case but diverged in 101 of 500 held-out light-turbulence runs (the previous set:
-   none).
+   the gains tuned without it (its docstring says why).
+   A run that diverges counts R_max = 3 m and the activity it had; a run that failed (an
+   exception) counts as diverged over the whole run. With D a diverged run costs 2 + lost (and
+   the 3 m cap in the median) against 1 for a miss: without it, pooled training on the two
+   realistic cases picked an LQR set that docked more often in the moderate case but diverged
+   in 101 of 500 held-out light-turbulence runs (the previous set: none).
    A trial whose gains are each within their range but whose combination the controller
    section rejects (ADRC: wo_ratio * w_c beyond the observer bound) is not flown: it is pruned
    (``optuna.TrialPruned``), counts against the budget and is never ranked, so CMA-ES learns
@@ -404,10 +404,9 @@ def _named_scenario(name, option: str, hint: str) -> Scenario:
 
 
 def check_calm_scenario(base: Scenario, name, calm_runs: int) -> Scenario:
-    """The calm-air scenario of step 4: it flies the same world and timing as the tuned scenario,
-    its controller section (``_with_same_setup``) and no turbulence (the wake and bow wave may
-    stay), so that its aileron figure is the trial's own activity in calm air under the same
-    sensors and servos."""
+    """The calm-air scenario of step 4: it flies the tuned scenario's world and controller section
+    (``_with_same_setup``) and no turbulence (the wake and bow wave may stay), so that its aileron
+    figure is the trial's own activity in calm air under the same sensors and servos."""
     if isinstance(calm_runs, bool) or not isinstance(calm_runs, int) or not 1 <= calm_runs <= MAX_CALM_RUNS:
         raise ValueError(f"calm_runs = {calm_runs!r} must be an integer in [1, {MAX_CALM_RUNS}]")
     scn = _named_scenario(name, "--calm-on", "name a scenario without turbulence, e.g. --calm-on still-air-real")
@@ -418,25 +417,26 @@ def check_calm_scenario(base: Scenario, name, calm_runs: int) -> Scenario:
 
 
 def _check_training_scenarios(base: Scenario, names) -> list[Scenario]:
-    """The extra training scenarios: each must fly the same world and timing as the tuned scenario
-    (only the flows, hose and the like may differ), so that one objective pools their runs, and
-    flies its controller section (``_with_same_setup``); each is named once and is not the tuned
-    scenario itself."""
+    """The extra training scenarios: each flies the tuned scenario's world and controller section
+    (``_with_same_setup``; only the flows, hose and the like may differ), so that one objective
+    pools their runs; each is named once and none flies the runs of the tuned scenario or of
+    another one named."""
     if isinstance(names, (str, Path, Scenario)):
         names = [names]
     out, seen, flown = [], {base.name}, {_runs_key(base)}
     for name in names:
         scn = _named_scenario(name, "--also-train-on", "write names separated by commas, e.g. --also-train-on "
                               "case1-light-real")
-        if scn.name not in seen and _runs_key(scn.with_updates(controller=base.controller)) in flown:
-            raise ValueError(f"--also-train-on {scn.name!r}: with the tuned scenario's controller section it "
-                             "flies exactly the tuned scenario or another one named (its runs would count twice)")
         if scn.name in seen:
             raise ValueError(f"--also-train-on {scn.name!r}: named twice or the tuned scenario itself "
                              "(its runs would count twice)")
         seen.add(scn.name)
-        out.append(_with_same_setup(base, scn, "--also-train-on", "the training runs must share one objective"))
-        flown.add(_runs_key(out[-1]))
+        scn = _with_same_setup(base, scn, "--also-train-on", "the training runs must share one objective")
+        if _runs_key(scn) in flown:
+            raise ValueError(f"--also-train-on {scn.name!r}: with the tuned scenario's controller section it "
+                             "flies exactly the tuned scenario or another one named (its runs would count twice)")
+        flown.add(_runs_key(scn))
+        out.append(scn)
     return out
 
 
