@@ -1,25 +1,25 @@
-"""Would an accelerometer-aided velocity bring BHOSM's calm-air aileron to the target (issue 10)?
-The realistic world with the navigation filter's accelerometer-aided CG velocity
-(``[navigation] velocity_crossover_radps``, the IMU's accelerometers as cited), BHOSM and LQR
-(the method under test and the baseline that leads the realistic world) tuned for it by the
-shipped realistic protocol, then judged on held-out runs beside the shipped sets.
+"""The accelerometer-aided velocity of the realistic world against the INS velocity as measured
+(issue 10): does the aiding lower the calm-air aileron, and does it need its own gains?
 
     PYTHONPATH=src python scripts/aided_velocity.py [--budget 120] [--train-runs 40] \\
         [--validate-runs 40] [--eval-runs 200] [--calm-runs 10] [--workers 2] [--write] [--retune]
 
-Why: in the realistic world the INS velocity's white noise (0.01 m/s per axis, an assumption of
-the sensor file) reaches the course chi = atan2(v_E, v_N), which the flight-path observer
-differentiates into the bank command: docs/REALISTIC-LIMITS.md measures that floor. A real
-receiver's velocity comes from an inertial unit, whose accelerometers integrate to a smooth
-velocity; the filter's aided velocity models that, v^ += dt (C f + g), corrected toward the INS
-velocity below the crossover (sensing.navigation). The shipped realistic world does not use it:
-turning it on changes every realistic result, so it is measured here first.
+Why: the INS velocity's white noise (0.01 m/s per axis, an assumption of the sensor file)
+reaches the course chi = atan2(v_E, v_N), which the flight-path observer differentiates into the
+bank command: docs/REALISTIC-LIMITS.md measures that floor. A real receiver's velocity comes
+from an inertial unit, whose accelerometers integrate to a smooth velocity; the navigation
+filter's aided velocity models that, v^ += dt (C f + g), corrected toward the INS velocity below
+the crossover (sensing.navigation). The realistic world flies it (``[navigation]
+velocity_crossover_radps`` = 1 rad/s in the ``*-real`` scenarios); this script measures what it
+changes against the velocity as the INS measures it (crossover 0, the realistic world before it).
 
-Each tuning is the two stages of scripts/tune_all.py (``two_stages``: stage 1 without the
-calm-air term from the scenario's gains, stage 2 with it from stage 1's gains; the same budget,
-training runs 0..n-1 of campaign seed 1000 in case2-moderate-real and case1-light-real,
-validation on campaign seed 1001, calm air in still-air-real), every scenario with the aided
-velocity. The sets are flown on runs 0..m-1 of campaign seed 2027 (disjoint from the training,
+BHOSM and LQR (the method under test and the baseline that leads the realistic world) are tuned
+for the velocity as measured by the shipped realistic protocol: the two stages of
+scripts/tune_all.py (``two_stages``: stage 1 without the calm-air term from the scenario's gains,
+stage 2 with it from stage 1's gains; the same budget, training runs 0..n-1 of campaign seed 1000
+in case2-moderate-real and case1-light-real, validation on campaign seed 1001, calm air in
+still-air-real), every scenario with the aiding off. Those sets and the shipped ones (tuned for
+the aided velocity) are flown on runs 0..m-1 of campaign seed 2027 (disjoint from the training,
 validation and the REPRODUCTION evaluation, 2026) in the realistic cases and, for calm air, in
 still-air-real: the scenario's own run (the one docs/REPRODUCTION.md reports) and runs 0..k-1 of
 the same campaign seed (other sensor-noise draws). Each tuning is kept under
@@ -45,18 +45,16 @@ ALSO = ("case1-light-real",)
 CALM = "still-air-real"
 CASES = ("case1-light-real", "case2-moderate-real", "case1-light-mil-real")
 CONTROLLERS = ("bhosm", "lqr")
-# ASSUMPTION (a design value, measured in docs/REALISTIC-LIMITS.md at 0.5, 1 and 2 rad/s with the
-# shipped BHOSM set): 1 rad/s, the INS velocity trusted below about 0.16 Hz
-CROSSOVER_RADPS = 1.0
 EVAL_SEED = 2027
 R0 = 0.3
 
 
-def _aided(name: str):
+def _as_measured(name: str):
+    """The realistic scenario ``name`` with the CG velocity as the INS measures it (not aided)."""
     from aardock.io.scenario import load_scenario
 
     scn = load_scenario(name)
-    return scn.with_updates(name=f"{name}-aided", navigation={"velocity_crossover_radps": CROSSOVER_RADPS})
+    return scn.with_updates(name=f"{name}-ins-velocity", navigation={"velocity_crossover_radps": 0.0})
 
 
 def _cells(pool, scn, controller, runs, workers):
@@ -108,22 +106,22 @@ def main():
         assert disjoint_seeds(seed, runs, EVAL_SEED, max(a.eval_runs, a.calm_runs)), f"seed {EVAL_SEED} overlaps {seed}"
     t0 = time.perf_counter()
     kw = dict(train_runs=a.train_runs, train_seed=TRAIN_SEED, workers=a.workers, progress=False,
-              also_train_on=[_aided(n) for n in ALSO], validate_runs=a.validate_runs, validate_top=a.validate_top)
+              also_train_on=[_as_measured(n) for n in ALSO], validate_runs=a.validate_runs, validate_top=a.validate_top)
     results, tuned_sets = {}, {}
     for c in CONTROLLERS:
         cached = CACHE / f"{c}-stage1-b{a.budget}-t{a.train_runs}-v{a.validate_runs}-{a.validate_top}.json"
-        first, r = two_stages(_aided(SCENARIO), c, a.budget, _aided(CALM), kw, cached, a.retune)
+        first, r = two_stages(_as_measured(SCENARIO), c, a.budget, _as_measured(CALM), kw, cached, a.retune)
         print(f"{c}: stage 1 J {first['start']['J']:.4f} -> {first['objective']['J']:.4f}; stage 2 J "
               f"{r['start']['J']:.4f} -> {r['objective']['J']:.4f} ({time.perf_counter() - t0:.0f} s)", flush=True)
         tuned_sets[c] = (r, {"kind": c, **_updates(r["params"])})
         shipped = load_scenario(f"{SCENARIO}-{c}-tuned").model_dump(exclude_unset=True)["controller"]
-        variants = (("shipped set, INS velocity as measured (the realistic world)", shipped, False),
-                    ("shipped set, aided velocity", shipped, True),
-                    ("tuned for the aided velocity", tuned_sets[c][1], True))
+        variants = (("shipped set, aided velocity (the realistic world)", shipped, True),
+                    ("shipped set, INS velocity as measured", shipped, False),
+                    ("tuned for the INS velocity as measured", tuned_sets[c][1], False))
         with process_pool(a.workers) as pool:
             for label, ctrl, aided in variants:
                 def world(n, ctrl=ctrl, aided=aided):
-                    return (_aided(n) if aided else load_scenario(n)).with_updates(controller=ctrl)
+                    return (load_scenario(n) if aided else _as_measured(n)).with_updates(controller=ctrl)
                 cells = {case: _cells(pool, world(case), c, a.eval_runs, a.workers) for case in CASES}
                 calm = _calm(pool, world(CALM), c, a.calm_runs, a.workers)
                 results[(c, label)] = (cells, calm)
@@ -133,18 +131,21 @@ def main():
         lo, hi = h["wilson"]
         return f"{h['ok']}/{h['n']} [{lo:.3f}, {hi:.3f}] | {h['median']:.3f} | {h['diverged']}"
 
-    lines = ["# An accelerometer-aided velocity against the calm-air target (`scripts/aided_velocity.py`)", "",
-             "Generated; do not edit by hand. The realistic world with the navigation filter's "
-             f"accelerometer-aided CG velocity (crossover {CROSSOVER_RADPS:g} rad/s; the IMU's accelerometers "
-             "as the sensor file cites them: 25 micro-g bias, 50 Hz, an assumed 100 micro-g white noise), "
-             "which the shipped realistic world does not use. BHOSM and LQR (the method under test and the "
-             "baseline that leads the realistic world) tuned for it by the shipped realistic protocol "
+    kv = load_scenario(SCENARIO).navigation.velocity_crossover_radps
+    lines = ["# The aided velocity against the INS velocity as measured (`scripts/aided_velocity.py`)", "",
+             "Generated; do not edit by hand. The realistic world flies the navigation filter's "
+             f"accelerometer-aided CG velocity (crossover {kv:g} rad/s; the IMU's accelerometers as the sensor "
+             "file cites them: 25 micro-g bias, 50 Hz, an assumed 100 micro-g white noise). Here it is "
+             "compared with the CG velocity as the INS measures it (crossover 0, the realistic world before "
+             "the aiding). BHOSM and LQR (the method under test and the baseline that leads the realistic "
+             "world): the shipped sets (tuned for the aided velocity), the same sets with the velocity as "
+             "measured, and sets tuned for the velocity as measured by the shipped realistic protocol "
              f"(scripts/tune_all.py's two stages: Optuna CMA-ES, {a.budget} trials each, training runs "
              f"0..{a.train_runs - 1} of campaign seed {TRAIN_SEED} in {SCENARIO} and {', '.join(ALSO)}, the "
              f"{a.validate_top} best trials flown on runs 0..{a.validate_runs - 1} of seed "
              f"{TRAIN_SEED + VALIDATION_SEED_OFFSET}, stage 2 with the calm-air term on {CALM}, every scenario "
-             "with the aided velocity), and beside them the shipped sets with the velocity as measured (the "
-             "realistic world) and with the aided velocity. Held-out: runs "
+             "with the velocity as measured). Only the first row of each controller is a result of the "
+             "realistic world as shipped. Held-out: runs "
              f"0..{a.eval_runs - 1} of campaign seed {EVAL_SEED} per case (success: R <= {R0} m over the "
              "metrics window, no divergence, Wilson 95 %; a diverged run counts as infinite R_max). Calm air: "
              f"the aileron's peak to peak over the metrics window (30-100 s) of `{CALM}`'s own run (the run "
@@ -157,8 +158,8 @@ def main():
     for (c, label), (cells, calm) in results.items():
         lines.append(f"| {c.upper()} | {label} | " + " | ".join(cell(cells[k]) for k in CASES)
                      + " | " + " | ".join(f"{v:.2f}" for v in calm) + " |")
-    lines += ["", "The sets tuned for the aided velocity (training J and calm-air figure of the chosen trial; "
-              "the shipped sets' are in their files):", ""]
+    lines += ["", "The sets tuned for the INS velocity as measured (training J and calm-air figure of the chosen "
+              "trial; the shipped sets' are in their files):", ""]
     for c, (r, _) in tuned_sets.items():
         o = r["objective"]
         gains = ", ".join(f"{k.split('.', 1)[1]} = {v:.4g}" if isinstance(v, float) else f"{k.split('.', 1)[1]} = {v}"

@@ -59,7 +59,9 @@ VARIANTS = (
     ("ideal actuators (no servo lag or rate limit)", {"actuators": {"model": "ideal"}}),
     ("controller at the loop rate, no computation delay", {"controller": {"rate_hz": None,
                                                                           "computation_delay_s": 0.0}}),
-    ("no navigation filter (drogue rate from the TD)", {"navigation": {"filter": "none"},
+    # (the aided velocity is the filter's: off with it, the INS velocity as measured)
+    ("no navigation filter (drogue rate from the TD)", {"navigation": {"filter": "none",
+                                                                       "velocity_crossover_radps": 0.0},
                                                         "controller": {"gains": {"drogue_rate": "td"}}}),
     ("ideal sensors (all)", {"sensors": {"model": "ideal"}}),
     ("ideal INS position", {"sensors": {"ins_position": IDEAL_SENSOR}}),
@@ -87,10 +89,12 @@ VARIANTS = (
        + (f" (the tuned set's: {TUNED_BW:.3g})" if i == 0 else ""),
        _course_observer_bw(f * TUNED_BW)) for i, f in enumerate((2.0, 0.5, 0.25, 0.125))),
     ("drogue rate fed forward in full (eq 14, weight 1)", {"controller": {"gains": {"drogue_rate_weight": 1.0}}}),
-    # the INS velocity aided by the IMU's accelerometers (sensing.navigation; the accelerometers as
-    # cited), at three crossovers: what the course observer then differentiates is smooth
+    # the CG velocity: the realistic world's is aided by the IMU's accelerometers at 1 rad/s
+    # (sensing.navigation; the accelerometers as cited); the INS velocity as measured (not aided),
+    # whose noise the course observer differentiates, and two other crossovers
+    ("INS velocity as measured, not aided (crossover 0)", {"navigation": {"velocity_crossover_radps": 0.0}}),
     *((f"accelerometer-aided velocity, crossover {kv:g} rad/s", {"navigation": {"velocity_crossover_radps": kv}})
-      for kv in (0.5, 1.0, 2.0)),
+      for kv in (0.5, 2.0)),
     ("navigation filter drogue acceleration density x0.1", {"navigation": {"drogue_accel_psd": 0.1}}),
     ("navigation filter drogue acceleration density x0.01", {"navigation": {"drogue_accel_psd": 0.01}}),
 )
@@ -161,8 +165,9 @@ def _noise_floor(args):
 
     ctrl = load_scenario(TUNED).model_dump(exclude_unset=True)["controller"]
     scn = load_scenario(CALM).with_updates(controller=ctrl).with_updates(sensors={"model": "ideal"})
+    # the INS velocity as measured, not aided: the mechanism the aided velocity removes
     scn = scn.with_updates(sensors={"ins_velocity": IDEAL_SENSOR | {"noise": [sv, sv, sv]}},
-                           **_course_observer_bw(w))
+                           navigation={"velocity_crossover_radps": 0.0}, **_course_observer_bw(w))
     ds = aardock.simulate(scn, "bhosm")
     if ds.attrs.get("diverged"):
         return (w, sv), (math.inf, math.inf)
@@ -274,8 +279,9 @@ def main():
              "(Wilson 95 %). A diverged run counts as infinite R_max and aileron peak to peak in the "
              "medians. The last rows are not ideal parts but other designs, flown in the realistic world: "
              "other bandwidths of the course-loop observer's boundary layer (the flight-path loop X2 = [chi, gamma], "
-             "whose estimate enters the bank command), the INS velocity aided by the IMU's accelerometers "
-             "(the navigation filter's `velocity_crossover_radps`, accelerometers as cited), the drogue "
+             "whose estimate enters the bank command), the CG velocity as the INS measures it (not aided) and "
+             "aided by the IMU's accelerometers at other crossovers (the navigation filter's "
+             "`velocity_crossover_radps`; the realistic world's: 1 rad/s, accelerometers as cited), the drogue "
              "command's rate fed forward in full "
              "(the paper's eq 14; the tuned set's weight is in its file) and a smoother drogue estimate "
              "of the navigation "
@@ -312,7 +318,9 @@ def main():
                      f"{d['drogue_vertical']:.2f} | {d['receiver_vertical']:.2f} |")
     lines += ["", "## The calm-air noise floor: INS velocity noise through the course observer", "",
               f"One `{CALM}` run per row with every sensor ideal except the INS velocity's white noise "
-              "sigma_v per axis (no bias, walk or latency, every step; the cited sensor: 0.01 m/s), at the tuned "
+              "sigma_v per axis (no bias, walk or latency, every step; the cited sensor: 0.01 m/s), the velocity "
+              "as measured, not aided by the accelerometers (the mechanism the realistic world's aided velocity "
+              "removes), at the tuned "
               "course-loop observer bandwidth w and at half of it. The course chi = atan2(v_E, v_N) "
               "carries noise sigma_v / V; the observer differentiates it up to w, and eq 8 turns a "
               "turn-rate error into bank, V dchi/dt ~ g tan mu*, so the bank command's noise is of order "

@@ -40,7 +40,7 @@ def test_shipped_run_reproduces_its_reference_log(case, controller):
 
 
 REALISM_OFF = dict(receiver={"aerodynamics": "paper"}, actuators={"model": "ideal"},
-                   navigation={"filter": "none", "station_align_tau_s": 0.0},
+                   navigation={"filter": "none", "station_align_tau_s": 0.0, "velocity_crossover_radps": 0.0},
                    sensors={"model": "ideal"}, controller={"rate_hz": None, "computation_delay_s": 0.0,
                                                          # the realistic world's controller
                                                          # choices back to the paper's

@@ -363,7 +363,7 @@ def test_a_training_scenario_that_flies_the_tuned_one_again_is_refused():
 
 
 @pytest.mark.parametrize("section, updates", [
-    ("navigation", {"navigation": {"filter": "none"}}),
+    ("navigation", {"navigation": {"filter": "none", "velocity_crossover_radps": 0.0}}),
     ("sensors", {"sensors": {"model": "ideal"}}),
     ("actuators", {"actuators": {"model": "ideal"}}),
 ])
