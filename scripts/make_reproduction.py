@@ -55,6 +55,13 @@ def claim_cells(out_dir) -> dict:
     return out
 
 
+def _aiding_radps() -> float:
+    """The realistic world's aided-velocity crossover, as its scenarios set it (rad/s)."""
+    from aardock.io.scenario import load_scenario
+
+    return load_scenario("case1-light-real").navigation.velocity_crossover_radps
+
+
 def claims_section(cases, real_cases, claims, calm, paper_runs, real_runs) -> list[str]:
     """Section 7: each claim of the paper in both worlds, and the calm-air control activity."""
     def cell(n_ok, n, ci):
@@ -70,7 +77,7 @@ def claims_section(cases, real_cases, claims, calm, paper_runs, real_runs) -> li
          "rates; the wind is estimated from the sensors), Roskam's alpha-dot and speed "
          "derivatives in the truth plant, a 50 Hz controller with one frame (20 ms) of "
          "computation delay, the shared navigation filter between the sensors and every "
-         "controller (the CG velocity aided by the IMU's accelerometers below 1 rad/s, the "
+         f"controller (the CG velocity aided by the IMU's accelerometers below {_aiding_radps():g} rad/s, the "
          "pre-contact station aligned with the drogue as the receiver sees it, and "
          "the cascade's drogue command position and rate from Han's TD, as the paper has it, or from "
          "the filter's drogue state, as each tuned set chose; the base scenarios start from the TD); "

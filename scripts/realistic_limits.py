@@ -44,6 +44,16 @@ def _tuned_bandwidths() -> tuple[float, ...]:
 TUNED_BW = _tuned_bandwidths()[2]  # the flight-path (course) loop's, as the tuned set flies it
 
 
+def _world_crossover() -> float:
+    """The realistic world's aided-velocity crossover (rad/s), as the tuned set's scenario flies it."""
+    from aardock.io.scenario import load_scenario
+
+    return load_scenario(TUNED).navigation.velocity_crossover_radps
+
+
+WORLD_CROSSOVER = _world_crossover()
+
+
 def _course_observer_bw(w: float) -> dict:
     """Updates that set the boundary-layer bandwidth of the flight-path loop's observers (X2 =
     [chi, gamma]) to w rad/s, the others as the tuned set has them."""
@@ -89,12 +99,12 @@ VARIANTS = (
        + (f" (the tuned set's: {TUNED_BW:.3g})" if i == 0 else ""),
        _course_observer_bw(f * TUNED_BW)) for i, f in enumerate((2.0, 0.5, 0.25, 0.125))),
     ("drogue rate fed forward in full (eq 14, weight 1)", {"controller": {"gains": {"drogue_rate_weight": 1.0}}}),
-    # the CG velocity: the realistic world's is aided by the IMU's accelerometers at 1 rad/s
-    # (sensing.navigation; the accelerometers as cited); the INS velocity as measured (not aided),
-    # whose noise the course observer differentiates, and two other crossovers
+    # the CG velocity: the realistic world's is aided by the IMU's accelerometers (sensing.navigation;
+    # the accelerometers as cited); the INS velocity as measured (not aided), whose noise the course
+    # observer differentiates, and the world's crossover halved and doubled
     ("INS velocity as measured, not aided (crossover 0)", {"navigation": {"velocity_crossover_radps": 0.0}}),
     *((f"accelerometer-aided velocity, crossover {kv:g} rad/s", {"navigation": {"velocity_crossover_radps": kv}})
-      for kv in (0.5, 2.0)),
+      for kv in (WORLD_CROSSOVER / 2, WORLD_CROSSOVER * 2)),
     ("navigation filter drogue acceleration density x0.1", {"navigation": {"drogue_accel_psd": 0.1}}),
     ("navigation filter drogue acceleration density x0.01", {"navigation": {"drogue_accel_psd": 0.01}}),
 )
@@ -281,7 +291,8 @@ def main():
              "other bandwidths of the course-loop observer's boundary layer (the flight-path loop X2 = [chi, gamma], "
              "whose estimate enters the bank command), the CG velocity as the INS measures it (not aided) and "
              "aided by the IMU's accelerometers at other crossovers (the navigation filter's "
-             "`velocity_crossover_radps`; the realistic world's: 1 rad/s, accelerometers as cited), the drogue "
+             f"`velocity_crossover_radps`; the realistic world's: {WORLD_CROSSOVER:g} rad/s, accelerometers as "
+             "cited), the drogue "
              "command's rate fed forward in full "
              "(the paper's eq 14; the tuned set's weight is in its file) and a smoother drogue estimate "
              "of the navigation "

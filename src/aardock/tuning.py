@@ -48,10 +48,12 @@ Procedure (the same for every controller, in code so that nobody tunes one by ha
    chosen set's validation J was 0.841 (S 0.39) against 0.746 (S 0.46) without them, and it
    docked 77 against 89 of 100 case1-light-real runs (turbulence seeds 6000-6099). At this
    budget the search gains less from the two dimensions than it loses by spreading over them.
-   Nor is the flight-path observer's bandwidth itself (``observer_bw``'s X2 entry, 40 rad/s).
-   With the shipped gains a lower one lowers the calm-air aileron (the INS velocity's noise on
-   the course is differentiated up to it: docs/REALISTIC-LIMITS.md), so it was tried as a free
-   gain of BHOSM and FLC in the realistic world (written back into the whole tuple), retuned by
+   Nor is the flight-path observer's bandwidth itself (``observer_bw``'s X2 entry, 40 rad/s),
+   measured in the realistic world before its velocity was aided (the INS velocity as measured;
+   "shipped" below: the sets of then). With the shipped gains a lower one lowers the calm-air
+   aileron (the INS velocity's noise on the course is differentiated up to it:
+   docs/REALISTIC-LIMITS.md), so it was tried as a free gain of BHOSM and FLC in the realistic
+   world (written back into the whole tuple), retuned by
    scripts/tune_all.py's two stages at the shipped budget and flown over turbulence seeds
    6000-6099 beside the shipped sets. BHOSM chose 9.7 rad/s with other gains around it (H1 1.03
    against 0.14), and the set had the validation J of the shipped one (0.8486 against 0.8496),
