@@ -9,7 +9,9 @@ Procedure (the same for every controller, in code so that nobody tunes one by ha
      layer (Table 1's HOSMO bounds: the observers are part of the method, as ADRC's observer
      bandwidths are part of ADRC);
    - FLC also its rate-loop gain H4; BHOSM also its super-twisting constant st_L, its boundary
-     layer and, with the command filter on, its compensating signal's decay cf_gain_radps.
+     layer and, with the command filter on, its compensating signal's decay cf_gain_radps;
+     BHOSM and FLC with sideslip pointing switched on (``sideslip_pointing`` > 0, a variant:
+     the paper's beta_k* is 0) also its weight;
      BHOSM's rate law has no linear gain, so H4 is not one of its gains: a free gain that
      changes nothing only thins the optimiser's budget (``test_tuning`` flies each free gain
      changed alone and requires the run to change);
@@ -168,7 +170,7 @@ _OBSERVER_GAINS = ("Gamma_vk", "Gamma1", "Gamma2", "Gamma3", "Gamma4")  # observ
 _CASCADE = [("gains", n) for n in ("H1", "H2", "H3", "H_vk", "ref_order") + _OBSERVER_GAINS
             + ("drogue_rate_weight",)]
 # weights bounded to [0, 1]: searched over the whole range on a linear scale
-_FRACTIONS = {("gains", "drogue_rate_weight")}
+_FRACTIONS = {("gains", "drogue_rate_weight"), ("gains", "sideslip_pointing")}
 # structural choices: searched as the index of their option (an integer over its whole range);
 # the options are the field's own (its Literal), in its order
 _CHOICE_FIELDS = (("gains", "drogue_rate"),)
@@ -197,6 +199,9 @@ def free_gains(scn: Scenario, controller: str) -> list[tuple[str, str]]:
         for w, name in zip(g.observer_bandwidths, _OBSERVER_GAINS, strict=True):
             if w > 0.0:
                 out.remove(("gains", name))
+        if g.sideslip_pointing > 0.0:
+            # a variant switched on (the paper's beta_k* is 0): its weight is tuned with the rest
+            out.append(("gains", "sideslip_pointing"))
         if controller == "bhosm" and g.command_filter:
             # the decay of the rate loop's compensating signal (FLC's is its H4)
             out.append(("gains", "cf_gain_radps"))

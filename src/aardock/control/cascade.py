@@ -83,6 +83,8 @@ CASCADE_PARAM_FIELDS = (
     Field("cf_rate", (3,), "rad/s", "surface command rate limits known to the command filter"),
     Field("cf_gain", (), "1/s", "decay rate K of the rate-loop compensating signal"),
     Field("drogue_rate_weight", (), "1", "weight w of the drogue command's rate fed forward in eq 14 (1: the paper)"),
+    Field("point_gain", (), "1", "weight k of the probe's lateral error taken up by sideslip (0: the paper)"),
+    Field("point_max_rad", (), "rad", "magnitude limit of the sideslip-pointing command"),
 )
 
 CASCADE_STATE_FIELDS = (
@@ -181,6 +183,8 @@ def cascade_params(record, scn, dt_s: float) -> None:
     record["cf_on"] = 1.0 if g.command_filter else 0.0
     record["cf_gain"] = g.cf_gain_radps
     record["drogue_rate_weight"] = g.drogue_rate_weight
+    record["point_gain"] = g.sideslip_pointing
+    record["point_max_rad"] = math.radians(g.sideslip_pointing_max_deg)
     if g.command_filter:
         from ..receiver.aircraft import load_aircraft
         from ..sim.build import actuator_arrays
@@ -325,6 +329,31 @@ def observer_update(p, s, u_applied, rho, ac):
 
 
 @kernel
+def sideslip_pointing(p, s, ac, e1y):
+    """The sideslip that points the probe at the drogue (a departure from the paper, whose
+    beta_k* is 0; ``Gains.sideslip_pointing`` says why), added to beta_k* [rad].
+
+    The probe tip sits l = probe_body_m[0] ahead of the CG, so a heading change dpsi at a fixed
+    course moves it sideways by -l dpsi (NED y, flying north) without moving the CG, and at a
+    fixed course the path sideslip is beta_k = chi - psi (beta_k > 0: the velocity comes from
+    the right of the nose). The probe's lateral error is the CG's plus that of the arm not yet
+    taken into eq 12's command (its low-pass lags the attitude):
+
+        e_py = (y - y*) + (R_IB p_bp - (R_IB p_bp)_lp)_y,   beta_point = sat(k e_py / l, beta_max),
+
+    so k = 1 would point the probe's whole lateral error away at once; the bank loop moves the
+    CG as before, eq 12's low-pass then takes the pointed arm into the CG command, and
+    beta_point returns to 0 as the probe's error does. Flying north (the tanker's track) the
+    NED y error is the lateral one."""
+    C = s.C
+    pb = ac.probe_body_m
+    arm_y = C[1, 0] * pb[0] + C[1, 1] * pb[1] + C[1, 2] * pb[2]
+    e_py = e1y + arm_y - s.probe_arm_yz[0]
+    b = p.point_gain * e_py / pb[0]
+    return min(p.point_max_rad, max(-p.point_max_rad, b))
+
+
+@kernel
 def outer_loops(p, s, tracking, vk_ref, rho, ac, cross, u_out, out):
     """Every loop above the rate loop, for the measured state already read into s.
 
@@ -463,6 +492,8 @@ def outer_loops(p, s, tracking, vk_ref, rho, ac, cross, u_out, out):
     beta_c = 0.0
     if p.coordinated != 0.0:
         beta_c = fs.beta_k - fs.beta
+    if p.point_gain > 0.0:
+        beta_c += sideslip_pointing(p, s, ac, e1y)
     cmd[5], cmd[6], cmd[7] = alpha_c, beta_c, mu_c
     if first:
         td1[5], td1[6], td1[7] = cmd[5], cmd[6], cmd[7]
@@ -480,7 +511,7 @@ def outer_loops(p, s, tracking, vk_ref, rho, ac, cross, u_out, out):
             dt2 = 0.0
         a2 = t1 * t1 + t2 * t2
         dX3c[0] = (t1 * dt1 + t2 * dt2) / a_bar if a_bar != 0.0 else 0.0
-        dX3c[1] = 0.0
+        dX3c[1] = 0.0  # the paper's beta_k* is 0; the pointing term's rate is not fed forward here
         dX3c[2] = (t2 * dt1 - t1 * dt2) / a2 if a2 > 0.0 else 0.0
     else:
         for i in range(3):

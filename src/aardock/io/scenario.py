@@ -214,6 +214,13 @@ class Gains(StrictModel):
     # weight of that rate fed forward in eq 14, nu1 = B1^-1 (-F1^ + w dX1*/dt - H1 e1) (1: the
     # paper; 0: the position loop closes on the drogue through its error alone)
     drogue_rate_weight: float = Field(1.0, ge=0, le=1, **_F)
+    # sideslip pointing (a departure from the paper, whose beta_k* is 0): beta_k* +=
+    # sat(k e_py / l, max), e_py the probe's lateral error, l the probe's arm ahead of the CG
+    # (control.cascade.sideslip_pointing). Why: the lateral CG motion comes only through bank,
+    # behind the roll loop; yawing the nose moves the probe sideways at once. 0: the paper.
+    # The limit is a design value (ASSUMPTION: a few degrees of sideslip near the drogue).
+    sideslip_pointing: float = Field(0.0, ge=0, le=1, **_F)
+    sideslip_pointing_max_deg: float = Field(3.0, gt=0, le=10, **_F)
     r_acc: float = Field(50.0, gt=0, le=100000, **_F)  # TD speed factor, acceleration stage [m/s^3]
     r_jerk: float = Field(500.0, gt=0, le=1e+06, **_F)  # TD speed factor, jerk stage [m/s^4]
     td_h0_ref_factor: float | None = Field(None, gt=0, le=100, **_F)  # drogue TD chain h0/h (None: td_h0_factor)
