@@ -26,6 +26,7 @@ the tables into docs/LATERAL-TRACKING.md (generated). Every row is the realistic
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import time
 from pathlib import Path
@@ -96,6 +97,13 @@ def _diag_job(args):
                      "mu": rms_deg("mu"), "aileron": rms_deg("aileron")}
 
 
+def _with_pointing(ctrl: dict, k: float) -> dict:
+    """A controller section with its sideslip-pointing weight set to k (the rest unchanged)."""
+    out = json.loads(json.dumps(ctrl))
+    out.setdefault("gains", {})["sideslip_pointing"] = k
+    return out
+
+
 def _eval(pool, scn, c, runs, workers):
     """R_max per run (inf: diverged or failed) and the success count over runs 0..runs-1 of
     EVAL_SEED."""
@@ -119,7 +127,7 @@ def main():
     from aardock.campaign import wilson_interval
     from aardock.io.scenario import load_scenario
     from aardock.parallel import process_pool
-    from aardock.tuning import VALIDATION_SEED_OFFSET, _updates, disjoint_seeds
+    from aardock.tuning import VALIDATION_SEED_OFFSET, _updates, disjoint_seeds, tuning_key
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--budget", type=int, default=120)
@@ -153,13 +161,25 @@ def main():
 
     kw = dict(train_runs=a.train_runs, train_seed=TRAIN_SEED, workers=a.workers, progress=False,
               also_train_on=[pointing(n) for n in ALSO], validate_runs=a.validate_runs, validate_top=a.validate_top)
-    cached = CACHE / f"bhosm-stage1-b{a.budget}-t{a.train_runs}-v{a.validate_runs}-{a.validate_top}.json"
-    first, r = two_stages(pointing(SCENARIO), "bhosm", a.budget, pointing(CALM), kw, cached, a.retune)
+    tag = f"b{a.budget}-t{a.train_runs}-v{a.validate_runs}-{a.validate_top}"
+    cached, cached2 = CACHE / f"bhosm-stage1-{tag}.json", CACHE / f"bhosm-stage2-{tag}.json"
+    key = tuning_key([pointing(SCENARIO), *kw["also_train_on"]], "bhosm")
+    kept = json.loads(cached2.read_text()) if cached2.is_file() and not a.retune else {}
+    if kept.get("key") == key and cached.is_file():  # stage 2 is deterministic in stage 1's result
+        first, r = json.loads(cached.read_text()), kept["result"]
+    else:
+        first, r = two_stages(pointing(SCENARIO), "bhosm", a.budget, pointing(CALM), kw, cached, a.retune)
+        cached2.write_text(json.dumps({"key": key, "result": {k: r[k] for k in ("params", "objective", "validation")}}))
     print(f"bhosm with pointing: stage 1 J {first['start']['J']:.4f} -> {first['objective']['J']:.4f}; stage 2 J "
           f"{r['start']['J']:.4f} -> {r['objective']['J']:.4f} ({time.perf_counter() - t0:.0f} s)", flush=True)
     tuned = {"kind": "bhosm", **_updates(r["params"])}
-    sets = (("shipped (no pointing, the paper's beta_k* = 0)", _shipped("bhosm")),
-            ("tuned with sideslip pointing", tuned))
+    k_tuned = float(r["params"]["gains.sideslip_pointing"])
+    shipped = _shipped("bhosm")
+    sets = (("shipped (no pointing, the paper's beta_k* = 0)", shipped),
+            ("tuned with sideslip pointing", tuned),
+            # the pointing alone: each set's other gains with the other's pointing weight
+            (f"shipped, pointing weight {k_tuned:.4g} added", _with_pointing(shipped, k_tuned)),
+            ("tuned with pointing, pointing weight 0", _with_pointing(tuned, 0.0)))
     ev: dict = {}
     with process_pool(a.workers) as pool:
         for label, ctrl in sets:
@@ -206,9 +226,9 @@ def main():
               f"of seed {TRAIN_SEED + VALIDATION_SEED_OFFSET}, stage 2 with the calm-air term on {CALM}; "
               f"k free in [0, 1], started at {POINTING_START:g}), and flown beside the shipped set on runs "
               f"0..{a.eval_runs - 1} of campaign seed {EVAL_SEED} (success: R <= {R0} m over the metrics "
-              "window, no divergence, Wilson 95 %; a diverged run counts as infinite R_max). Paired: the runs "
-              "where the pointing set's R_max is smaller / larger than the shipped set's, and the sign test's "
-              "two-sided p. Calm air: the aileron's peak to peak over 30-100 s of "
+              "window, no divergence, Wilson 95 %; a diverged run counts as infinite R_max). The last two rows "
+              "part the pointing from the retuning: each set's other gains with the other's pointing weight. "
+              "Calm air: the aileron's peak to peak over 30-100 s of "
               f"`{CALM}`'s own run (the target asked of BHOSM: 0.5 deg).", "",
               "| BHOSM set | " + " | ".join(f"{case} success | median R_max (m) | diverged" for case in CASES)
               + " | calm aileron p-p (deg) |",
@@ -221,12 +241,17 @@ def main():
             cells.append(f"{int(ok.sum())}/{len(ok)} [{lo:.3f}, {hi:.3f}] | {np.median(R):.3f} | "
                          f"{int(np.isinf(R).sum())}")
         lines.append(f"| {label} | " + " | ".join(cells) + f" | {ev[(label, 'calm')]:.2f} |")
-    lines += ["", "| case | pointing better (smaller R_max) | worse | sign test p |", "|---|---|---|---|"]
-    for case in CASES:
-        Rs, Rp = ev[(sets[0][0], case)][0], ev[(sets[1][0], case)][0]
-        both = ~(np.isinf(Rs) & np.isinf(Rp))
-        better, worse = int(np.sum((Rp < Rs) & both)), int(np.sum((Rp > Rs) & both))
-        lines.append(f"| {case} | {better} | {worse} | {sign_test_p(better, worse):.2g} |")
+    lines += ["", "Paired, run by run: where the row's set (with pointing) has the smaller / larger R_max than "
+              "the set beside it (without), and the sign test's two-sided p.", "",
+              "| with pointing | against, without | case | with pointing better | worse | sign test p |",
+              "|---|---|---|---|---|---|"]
+    for i, j in ((1, 0), (2, 0), (1, 3)):
+        for case in CASES:
+            Rs, Rp = ev[(sets[j][0], case)][0], ev[(sets[i][0], case)][0]
+            both = ~(np.isinf(Rs) & np.isinf(Rp))
+            better, worse = int(np.sum((Rp < Rs) & both)), int(np.sum((Rp > Rs) & both))
+            lines.append(f"| {sets[i][0]} | {sets[j][0]} | {case} | {better} | {worse} | "
+                         f"{sign_test_p(better, worse):.2g} |")
     o = r["objective"]
     v = r["validation"]
     vj = next(x["validation_J"] for x in v["candidates"] if x["trial"] == v["chosen"]) if v else float("nan")

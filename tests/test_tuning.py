@@ -82,10 +82,10 @@ def test_bhosm_with_the_command_filter_tunes_its_compensating_decay():
     assert ("gains", "cf_gain_radps") not in free_gains(scn, "flc")  # FLC's decay is its H4
 
 
-@pytest.mark.parametrize("controller", ["bhosm", "flc"])
+@pytest.mark.parametrize("controller", ["bhosm", "flc", "adrc"])
 def test_sideslip_pointing_switched_on_tunes_its_weight_and_the_weight_changes_the_run(controller):
     """The paper's beta_k* is 0 (weight 0, not tuned); switched on, its weight is one more free
-    gain of the two cascade controllers, and a live one."""
+    gain of each controller that flies the cascade's attitude commands, and a live one."""
     assert ("gains", "sideslip_pointing") not in free_gains(_short(), controller)
     scn = _short().with_updates(controller={"kind": controller, "gains": {"sideslip_pointing": 0.3}})
     assert ("gains", "sideslip_pointing") in free_gains(scn, controller)

@@ -10,8 +10,8 @@ Procedure (the same for every controller, in code so that nobody tunes one by ha
      bandwidths are part of ADRC);
    - FLC also its rate-loop gain H4; BHOSM also its super-twisting constant st_L, its boundary
      layer and, with the command filter on, its compensating signal's decay cf_gain_radps;
-     BHOSM and FLC with sideslip pointing switched on (``sideslip_pointing`` > 0, a variant:
-     the paper's beta_k* is 0) also its weight;
+     BHOSM, FLC and ADRC (the three fly the cascade's attitude commands) with sideslip pointing
+     switched on (``sideslip_pointing`` > 0, a variant: the paper's beta_k* is 0) also its weight;
      BHOSM's rate law has no linear gain, so H4 is not one of its gains: a free gain that
      changes nothing only thins the optimiser's budget (``test_tuning`` flies each free gain
      changed alone and requires the run to change);
@@ -217,6 +217,8 @@ def free_gains(scn: Scenario, controller: str) -> list[tuple[str, str]]:
             out.append((controller, f))
     if controller == "adrc":  # the same cascade above its loops: eq 12 and eq 14's feedforward
         out += [("gains", "ref_order"), ("gains", "drogue_rate_weight")] + _drogue_rate_source(scn)
+        if scn.controller.gains.sideslip_pointing > 0.0:  # its cascade's beta_k* (a variant, as above)
+            out.append(("gains", "sideslip_pointing"))
     return out
 
 
