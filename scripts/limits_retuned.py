@@ -30,7 +30,7 @@ import time
 from pathlib import Path
 
 from _docs import emit  # scripts/_docs.py (the script's folder is on sys.path)
-from realistic_limits import IDEAL_SENSOR  # the same ideal sensor as that document's rows
+from realistic_limits import IDEAL_SENSOR, VARIANTS  # the same ideal sensor and parts as that document's rows
 
 CASE = "case2-moderate-real"
 SHIPPED = "case2-moderate-real-bhosm-tuned"
@@ -46,6 +46,10 @@ WORLDS = (
     ("ideal INS velocity (the rest as cited)", {"sensors": {"ins_velocity": IDEAL_SENSOR}}),
     ("ideal INS position", {"sensors": {"ins_position": IDEAL_SENSOR}}),
     ("ideal relative navigation", {"sensors": {"relative_navigation": IDEAL_SENSOR | {"noise_per_m": 0.0}}}),
+    # which part of the relative navigation (docs/REALISTIC-LIMITS.md's rows of the same name)
+    *((f"{label} (the rest as cited)", dict(VARIANTS)[label]) for label in (
+        "relative navigation without noise", "relative navigation without bias",
+        "relative navigation without latency, every step")),
     ("ideal attitude and IMU rates", {"sensors": {"attitude": {k: v for k, v in IDEAL_SENSOR.items() if k != "lag_s"},
                                                   "imu_rates": IDEAL_SENSOR}}),
 )
