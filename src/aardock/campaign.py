@@ -686,11 +686,14 @@ def _client(workers: int, scheduler: str | None, timeout_s: float):
     previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
     try:
         # no dashboard: a campaign never shows it, and its web server costs start-up time and CPU;
-        # the scheduler's own HTTP server warns when another cluster holds its port, and moves
+        # the scheduler's own HTTP server warns when another cluster holds its port, and moves.
+        # Dask's own log lines below CRITICAL stay silent in the workers too: a failed run is
+        # reported in the campaign's table, and on Ctrl-C a worker whose heartbeat finds the
+        # scheduler already closed logged an ERROR with its traceback (seen on a loaded machine)
         with warnings.catch_warnings():
             warnings.filterwarnings("ignore", message="Port .* is already in use")
             cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
-                                   dashboard_address=None, silence_logs=40)
+                                   dashboard_address=None, silence_logs=logging.CRITICAL)
     finally:
         if main:
             signal.signal(signal.SIGINT, previous)
