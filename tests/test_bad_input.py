@@ -302,6 +302,8 @@ def files(tmp_path_factory):
                                       '[sensors.imu_accel]\nrate_hz = 25.0\n')
     (d / "aidedgain.toml").write_text('base = "case1-light-real"\n[navigation]\nvelocity_crossover_radps = 10.0\n'
                                       '[sensors.ins_velocity]\nrate_hz = 1.0\n')
+    (d / "ffmodel.toml").write_text('base = "case2-moderate"\n[controller.gains]\nfeedforward = 0.5\n')
+    (d / "pointing.toml").write_text('base = "case2-moderate-real"\n[controller.gains]\nsideslip_pointing = 2.0\n')
     (d / "accel.toml").write_text('base = "case1-light-real"\n[sensors.imu_accel]\nbias = [0.1, 0.0, 200.0]\n')
     (d / "longstep.toml").write_text('base = "case2-moderate"\n[timing]\ndt_s = 0.1\n')
     (d / "finehose.toml").write_text('base = "case2-moderate"\n[hose]\nn_links = 400\n')
@@ -365,6 +367,10 @@ BAD_LINES = [
      ["drogue_rate", "navigation.filter = 'kalman'"], 2),
     ("aided-velocity-without-filter", ["run", "{d}/aided.toml", "--out", "{d}/o6"],
      ["aided.toml is invalid", "velocity_crossover_radps = 1 needs filter = \"kalman\""], 2),
+    ("feedforward-weight-with-model-derivatives", ["run", "{d}/ffmodel.toml", "--out", "{d}/o6"],
+     ["ffmodel.toml is invalid", "feedforward = 0.5", "derivatives = 'model'"], 2),
+    ("sideslip-pointing-beyond-one", ["run", "{d}/pointing.toml", "--out", "{d}/o6"],
+     ["pointing.toml is invalid", "sideslip_pointing"], 2),
     ("aided-velocity-held-accelerometers", ["run", "{d}/aidedheld.toml", "--out", "{d}/o6"],
      ["aidedheld.toml is invalid", "sensors.imu_accel", "every step", "rate_hz = 25.0"], 2),
     ("aided-velocity-gain-too-high", ["run", "{d}/aidedgain.toml", "--out", "{d}/o6"],

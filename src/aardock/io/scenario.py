@@ -219,6 +219,9 @@ class Gains(StrictModel):
     # (control.cascade.sideslip_pointing). Why: the lateral CG motion comes only through bank,
     # behind the roll loop; yawing the nose moves the probe sideways at once. 0: the paper.
     # The limit is a design value (ASSUMPTION: a few degrees of sideslip near the drogue).
+    # Measured in docs/LATERAL-TRACKING.md (realistic world): BHOSM tuned with it docks more in
+    # every case and moves its calm-air aileron more; the tuning objective ranks it worse, so no
+    # shipped set flies it.
     sideslip_pointing: float = Field(0.0, ge=0, le=1, **_F)
     sideslip_pointing_max_deg: float = Field(3.0, gt=0, le=10, **_F)
     r_acc: float = Field(50.0, gt=0, le=100000, **_F)  # TD speed factor, acceleration stage [m/s^3]
@@ -236,6 +239,15 @@ class Gains(StrictModel):
         if self.st_discretization == "implicit" and self.st_boundary_radps > 0.0:
             raise ValueError(f"st_boundary_radps = {self.st_boundary_radps} must be 0 with "
                              "st_discretization = 'implicit' (the implicit law needs no boundary layer)")
+        return self
+
+    @model_validator(mode="after")
+    def _feedforward_weighs_td_derivatives(self):
+        # the weight is read only where the TDs give the inner derivatives (control.cascade);
+        # with the model's derivatives a weight other than 1 would be ignored without a word
+        if self.derivatives == "model" and self.feedforward != 1.0:
+            raise ValueError(f"feedforward = {self.feedforward} weighs the TD derivatives of the inner commands: "
+                             "it must be 1 with derivatives = 'model' (set derivatives = 'td' to weigh them)")
         return self
 
     @property
