@@ -37,6 +37,7 @@ SHIPPED = "case2-moderate-real-bhosm-tuned"
 TRAIN_SEED = 1000
 EVAL_SEED = 2027
 R0 = 0.3
+SMOOTHER = "the realistic world, a smoother drogue estimate (navigation filter drogue acceleration density x0.1)"
 # (label, scenario updates); a sensor made ideal as in docs/REALISTIC-LIMITS.md (air data, which
 # only the speed loop reads, is left out to save a tuning)
 WORLDS = (
@@ -52,6 +53,9 @@ WORLDS = (
         "relative navigation without latency, every step")),
     ("ideal attitude and IMU rates", {"sensors": {"attitude": {k: v for k, v in IDEAL_SENSOR.items() if k != "lag_s"},
                                                   "imu_rates": IDEAL_SENSOR}}),
+    # a design, not an ideal part (the last row, realistic): can filtering the drogue measurement's
+    # noise buy back what its absence is worth?
+    (SMOOTHER, {"navigation": {"drogue_accel_psd": 0.1}}),
 )
 # the baseline that leads the realistic world (docs/REPRODUCTION.md section 9), tuned the same way
 # in the first two worlds: what the sensors cost it beside what they cost BHOSM
@@ -153,8 +157,10 @@ def main():
              f"0..{a.eval_runs - 1} of campaign seed {EVAL_SEED}, and beside it the shipped realistic set "
              f"(`{SHIPPED}`, tuned on both realistic cases with the calm-air term) on the same runs in the "
              "same world. Only the "
-             "first row is the realistic world; the others say what the ideal part would be worth to a "
-             "controller tuned for it. Success: R <= 0.3 m over the metrics window, no divergence (Wilson "
+             "first and the last row are the realistic world (the last with a smoother drogue estimate of "
+             "the navigation filter, shared by every controller: a design, not an ideal part); the others say "
+             "what the ideal part would be worth to a controller tuned for it. Success: R <= 0.3 m over the "
+             "metrics window, no divergence (Wilson "
              "95 %); a diverged run counts as infinite R_max; surface rate: the mean aileron + elevator "
              "total variation per second over the window, the objective's activity term. The target asked "
              "of BHOSM in the realistic world is 90 %.", "",
