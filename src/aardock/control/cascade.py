@@ -344,7 +344,8 @@ def sideslip_pointing(p, s, ac, e1y):
     so k = 1 would point the probe's whole lateral error away at once; the bank loop moves the
     CG as before, eq 12's low-pass then takes the pointed arm into the CG command, and
     beta_point returns to 0 as the probe's error does. Flying north (the tanker's track) the
-    NED y error is the lateral one."""
+    NED y error is the lateral one. Measured in docs/LATERAL-TRACKING.md: a variant, which no
+    shipped set flies."""
     C = s.C
     pb = ac.probe_body_m
     arm_y = C[1, 0] * pb[0] + C[1, 1] * pb[1] + C[1, 2] * pb[2]
