@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 from _docs import emit  # scripts/_docs.py (the script's folder is on sys.path)
-from tune_all import TRAIN_SEED, two_stages
+from tune_all import TRAIN_SEED, check_held_out, study_arguments, two_stages
 
 ROOT = Path(__file__).resolve().parents[1]
 CACHE = ROOT / "build" / "aided_velocity"
@@ -88,22 +88,13 @@ def _calm(pool, scn, controller, runs, workers):
 def main():
     from aardock.io.scenario import load_scenario
     from aardock.parallel import process_pool
-    from aardock.tuning import VALIDATION_SEED_OFFSET, _updates, disjoint_seeds
+    from aardock.tuning import VALIDATION_SEED_OFFSET, _updates
 
     ap = argparse.ArgumentParser()
-    ap.add_argument("--budget", type=int, default=120)
-    ap.add_argument("--train-runs", type=int, default=40)
-    ap.add_argument("--validate-runs", type=int, default=40)
-    ap.add_argument("--validate-top", type=int, default=5)
-    ap.add_argument("--eval-runs", type=int, default=200)
+    study_arguments(ap)
     ap.add_argument("--calm-runs", type=int, default=10)
-    ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--write", action="store_true")
-    ap.add_argument("--retune", action="store_true")
     a = ap.parse_args()
-    for seed, runs in ((TRAIN_SEED, a.train_runs), (TRAIN_SEED + VALIDATION_SEED_OFFSET, a.validate_runs),
-                       (2026, 500)):
-        assert disjoint_seeds(seed, runs, EVAL_SEED, max(a.eval_runs, a.calm_runs)), f"seed {EVAL_SEED} overlaps {seed}"
+    check_held_out(a, EVAL_SEED, max(a.eval_runs, a.calm_runs))
     t0 = time.perf_counter()
     kw = dict(train_runs=a.train_runs, train_seed=TRAIN_SEED, workers=a.workers, progress=False,
               also_train_on=[_as_measured(n) for n in ALSO], validate_runs=a.validate_runs, validate_top=a.validate_top)

@@ -46,6 +46,29 @@ CONTROLLERS = ("bhosm", "flc", "lqr", "adrc")
 TRAIN_SEED = 1000
 
 
+def study_arguments(ap: argparse.ArgumentParser) -> None:
+    """The arguments of a study that tunes by the shipped realistic protocol and flies held-out
+    runs (scripts/aided_velocity.py, scripts/lateral_tracking.py): the budget, training and
+    validation runs of the shipped sets by default."""
+    ap.add_argument("--budget", type=int, default=120)
+    ap.add_argument("--train-runs", type=int, default=40)
+    ap.add_argument("--validate-runs", type=int, default=40)
+    ap.add_argument("--validate-top", type=int, default=5)
+    ap.add_argument("--eval-runs", type=int, default=200)
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--write", action="store_true")
+    ap.add_argument("--retune", action="store_true")
+
+
+def check_held_out(a, eval_seed: int, runs: int) -> None:
+    """The held-out runs 0..runs-1 of eval_seed share no draw with the training and validation runs
+    nor with docs/REPRODUCTION.md's evaluation (campaign seed 2026, 500 runs)."""
+    from aardock.tuning import VALIDATION_SEED_OFFSET, disjoint_seeds
+
+    for seed, n in ((TRAIN_SEED, a.train_runs), (TRAIN_SEED + VALIDATION_SEED_OFFSET, a.validate_runs), (2026, 500)):
+        assert disjoint_seeds(seed, n, eval_seed, runs), f"seed {eval_seed} overlaps {seed}"
+
+
 def _stage1_text(first: dict) -> str:
     return (f"stage 1 reached J = {first['objective']['J']:.4f} (S = {first['objective']['success_rate']:.3f}) "
             "without the calm term, and its gains as written to 6 digits are the start below (the runs can feel "
