@@ -199,9 +199,7 @@ def free_gains(scn: Scenario, controller: str) -> list[tuple[str, str]]:
         for w, name in zip(g.observer_bandwidths, _OBSERVER_GAINS, strict=True):
             if w > 0.0:
                 out.remove(("gains", name))
-        if g.sideslip_pointing > 0.0:
-            # a variant switched on (the paper's beta_k* is 0): its weight is tuned with the rest
-            out.append(("gains", "sideslip_pointing"))
+        out += _pointing_weight(scn)
         if controller == "bhosm" and g.command_filter:
             # the decay of the rate loop's compensating signal (FLC's is its H4)
             out.append(("gains", "cf_gain_radps"))
@@ -217,9 +215,14 @@ def free_gains(scn: Scenario, controller: str) -> list[tuple[str, str]]:
             out.append((controller, f))
     if controller == "adrc":  # the same cascade above its loops: eq 12 and eq 14's feedforward
         out += [("gains", "ref_order"), ("gains", "drogue_rate_weight")] + _drogue_rate_source(scn)
-        if scn.controller.gains.sideslip_pointing > 0.0:  # its cascade's beta_k* (a variant, as above)
-            out.append(("gains", "sideslip_pointing"))
+        out += _pointing_weight(scn)
     return out
+
+
+def _pointing_weight(scn: Scenario) -> list[tuple[str, str]]:
+    """The sideslip-pointing weight of the cascade's beta_k* is free only where it is switched on
+    (``sideslip_pointing`` > 0; 0 is the paper's beta_k* = 0, a variant the tuner does not add)."""
+    return [("gains", "sideslip_pointing")] if scn.controller.gains.sideslip_pointing > 0.0 else []
 
 
 def _drogue_rate_source(scn: Scenario) -> list[tuple[str, str]]:
