@@ -409,3 +409,68 @@ def test_a_run_with_the_aided_velocity_flies_and_moves_its_aileron_less_in_calm_
         ail = res.column("u_act")[:, 0]
         pp[kv] = float(np.ptp(ail[res.column("t") >= 30.0]))
     assert pp[1.0] < 0.6 * pp[0.0], pp
+
+
+def _wiener_acceleration_model(dt: float, q: float):
+    """F and Q of the white-jerk (Wiener-process acceleration) model from its continuous form by
+    Van Loan's matrix exponential (scipy): an independent computation of the filter's closed-
+    form F and Q."""
+    from scipy.linalg import expm
+
+    A = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, 0.0]])
+    GQG = np.zeros((3, 3))
+    GQG[2, 2] = q
+    M = np.zeros((6, 6))
+    M[:3, :3], M[:3, 3:], M[3:, 3:] = -A, GQG, A.T
+    E = expm(M * dt)
+    F = E[3:, 3:].T
+    return F, F @ E[:3, 3:]
+
+
+def test_drogue_acceleration_filter_converges_to_the_riccati_covariance():
+    """Every-step updates: the constant-acceleration filter's covariance after a long record is
+    the Riccati steady state of the continuous white-jerk model discretised by Van Loan's method
+    (scipy), updated once with the delayed-sample H = [1, -tau, tau^2/2]."""
+    from scipy.linalg import solve_discrete_are
+
+    q, sigma, tau = 3.0, 0.02, 3 * DT
+    scn = _scn(relative_navigation={"noise": [sigma] * 3, "delay_s": tau}).with_updates(
+        navigation={"drogue_jerk_psd": q})
+    n = 4000
+    zeros = np.zeros((n, 3))
+    _, _, s = _feed(scn, zeros, zeros, zeros, zeros, zeros)
+    F, Q = _wiener_acceleration_model(DT, q)
+    H = np.array([[1.0, -tau, 0.5 * tau * tau]])
+    P_prior = solve_discrete_are(F.T, H.T, Q, np.array([[sigma * sigma]]))
+    S = (H @ P_prior @ H.T)[0, 0] + sigma ** 2
+    P_post = P_prior - P_prior @ H.T @ H @ P_prior / S
+    np.testing.assert_allclose(s[0]["drogue_ca_cov"][1], P_post, rtol=1e-6)
+
+
+def test_drogue_acceleration_filter_recovers_a_constant_acceleration_through_the_latency():
+    """A drogue accelerating at 0.8 m/s^2 sideways and -0.3 m/s^2 down, seen 60 ms late at
+    25 Hz without noise: the model is exact for it, so the estimate converges to the true
+    acceleration, and the constant-velocity filter's outputs are those of a run without it."""
+    scn = _scn(relative_navigation={"noise": [0.0] * 3, "delay_s": 0.06, "rate_hz": 25.0})
+    n = 3000
+    t = np.arange(n) * DT
+    acc = np.array([0.0, 0.8, -0.3])
+    drogue = np.stack([200.0 * t + 2.0, 0.5 * acc[1] * t * t, 0.5 * acc[2] * t * t], 1)
+    cg = np.stack([200.0 * t, np.zeros(n), np.zeros(n)], 1)
+    v = np.tile([200.0, 0.0, 0.0], (n, 1))
+    rel = _held_delayed(drogue - cg, 3, 2)
+    p = navigation_params(scn, DT, np.zeros(3), 9.80665)
+    s = new_navigation_state()
+    m, out = np.zeros(1, MEASUREMENT), np.zeros(1, MEASUREMENT)
+    m[0]["attitude_quat"] = [1.0, 0.0, 0.0, 0.0]
+    est = np.zeros((n, 3))
+    for k in range(n):
+        m[0]["position_ned"], m[0]["velocity_body"], m[0]["velocity_ned"] = cg[k], v[k], v[k]
+        m[0]["drogue_rel_ned"] = rel[k]
+        navigate(p[0], s[0], m[0], out[0])
+        est[k] = out[0]["drogue_acc_ned"]
+    np.testing.assert_allclose(est[-500:], np.tile(acc, (500, 1)), atol=1e-3)
+    # the jerk density changes the acceleration filter alone
+    _, d1, _ = _feed(scn, cg, drogue, cg, rel, v)
+    _, d2, _ = _feed(scn.with_updates(navigation={"drogue_jerk_psd": 100.0}), cg, drogue, cg, rel, v)
+    assert np.array_equal(d1, d2)

@@ -85,6 +85,7 @@ CASCADE_PARAM_FIELDS = (
     Field("drogue_rate_weight", (), "1", "weight w of the drogue command's rate fed forward in eq 14 (1: the paper)"),
     Field("point_gain", (), "1", "weight k of the probe's lateral error taken up by sideslip (0: the paper)"),
     Field("point_max_rad", (), "rad", "magnitude limit of the sideslip-pointing command"),
+    Field("drogue_acc_nav", (), "1", "1: the drogue acceleration fed forward from the navigation filter; 0: TD"),
 )
 
 CASCADE_STATE_FIELDS = (
@@ -130,6 +131,8 @@ CASCADE_STATE_FIELDS = (
     Field("racc", (2,), "", "TD speed factors of the reference chain"),
     Field("yz_target", (2,), "m", "CG y-z command used this step"),
     Field("yz_ref", (2,), "m", "drogue-based CG command (eq 12)"),
+    Field("yz_ref_acc", (2,), "m/s2", "the navigation filter's drogue acceleration, y and z (used with "
+          "drogue_acc_nav only)"),
     Field("yz_ref_rate", (2,), "m/s", "rate of yz_ref from the navigation filter's drogue velocity "
           "(used with drogue_rate_nav only; without the filter it holds minus the arm low-pass rate)"),
     Field("work64", (64,), "", "scratch of the model's lumped terms"),
@@ -185,6 +188,7 @@ def cascade_params(record, scn, dt_s: float) -> None:
     record["drogue_rate_weight"] = g.drogue_rate_weight
     record["point_gain"] = g.sideslip_pointing
     record["point_max_rad"] = math.radians(g.sideslip_pointing_max_deg)
+    record["drogue_acc_nav"] = 1.0 if g.drogue_accel == "navigation" else 0.0
     if g.command_filter:
         from ..receiver.aircraft import load_aircraft
         from ..sim.build import actuator_arrays
@@ -277,6 +281,7 @@ def docking_reference(p, s, meas, ac, tracking, station_yz):
         drogue = s.xm[j] + arm + meas.drogue_rel_ned[j]
         s.yz_ref[i] = drogue - s.probe_arm_yz[i]
         s.yz_ref_rate[i] = meas.drogue_vel_ned[j] - arm_rate
+        s.yz_ref_acc[i] = meas.drogue_acc_ned[j]
         s.yz_target[i] = s.yz_ref[i] if tracking else station_yz[i]
 
 
@@ -433,12 +438,17 @@ def outer_loops(p, s, tracking, vk_ref, rho, ac, cross, u_out, out):
         td_step(ra1, ra2, s.yz_ref_rate, racc, h, h0r)
     else:
         td_step(ra1, ra2, td2[1:3], racc, h, h0r)
+    # the jerk stage differentiates the acceleration fed forward: the TD's or the filter's
+    acc_src = s.yz_ref_acc if p.drogue_acc_nav != 0.0 else ra2
+    if first and p.drogue_acc_nav != 0.0:
+        for i in range(2):
+            rj1[i] = acc_src[i]
     racc[0], racc[1] = p.r_jerk, p.r_jerk
-    td_step(rj1, rj2, ra2, racc, h, h0r)
+    td_step(rj1, rj2, acc_src, racc, h, h0r)
     acc_y, acc_z = 0.0, 0.0
     jrk_y, jrk_z = 0.0, 0.0
     if order >= 1:
-        acc_y, acc_z = ra2[0], ra2[1]
+        acc_y, acc_z = acc_src[0], acc_src[1]
     if order >= 2:
         jrk_y, jrk_z = rj2[0], rj2[1]
     vel_y, vel_z = td2[1], td2[2]

@@ -225,6 +225,11 @@ class Gains(StrictModel):
     sideslip_pointing: float = Field(0.0, ge=0, le=1, **_F)
     sideslip_pointing_max_deg: float = Field(3.0, gt=0, le=10, **_F)
     r_acc: float = Field(50.0, gt=0, le=100000, **_F)  # TD speed factor, acceleration stage [m/s^3]
+    # where the drogue acceleration fed forward (ref_order >= 1) comes from: "td" (a TD on the
+    # drogue command's rate, as r_acc says) or "navigation" (the navigation filter's constant-
+    # acceleration drogue estimate, sensing.navigation; needs [navigation] filter = "kalman");
+    # like r_acc, unused at ref_order = 0
+    drogue_accel: Literal["td", "navigation"] = "td"
     r_jerk: float = Field(500.0, gt=0, le=1e+06, **_F)  # TD speed factor, jerk stage [m/s^4]
     td_h0_ref_factor: float | None = Field(None, gt=0, le=100, **_F)  # drogue TD chain h0/h (None: td_h0_factor)
     # observer linear bandwidth inside a boundary layer (rad/s; 0 = plain super-twisting, the
@@ -405,6 +410,9 @@ class Scenario(StrictModel):
         if self.controller.gains.drogue_rate == "navigation" and self.navigation.filter != "kalman":
             raise ValueError("controller.gains.drogue_rate = 'navigation' needs navigation.filter = 'kalman' "
                              f"(no sensor measures the drogue's velocity), got {self.navigation.filter!r}")
+        if self.controller.gains.drogue_accel == "navigation" and self.navigation.filter != "kalman":
+            raise ValueError("controller.gains.drogue_accel = 'navigation' needs navigation.filter = 'kalman' "
+                             f"(no sensor measures the drogue's acceleration), got {self.navigation.filter!r}")
         n = self.controller.computation_delay_s / dt
         if abs(n - round(n)) > 1e-6:
             raise ValueError(f"controller.computation_delay_s = {self.controller.computation_delay_s} must be "

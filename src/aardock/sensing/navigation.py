@@ -42,6 +42,21 @@ drogue^(t) - probe^(t), and the filter's drogue velocity (``drogue_vel_ned``, th
 a cascade controller uses it with ``[controller.gains] drogue_rate = "navigation"``). The filter
 uses the sensors' nominal specification (latency, rate, noise: the scenario's ``[sensors]``),
 never the truth.
+
+**Drogue acceleration** (``drogue_acc_ned``): beside it, on the same samples, a constant-
+acceleration Kalman filter per NED axis, white jerk of spectral density q_j (the Wiener-process
+acceleration model, Bar-Shalom, Li & Kirubarajan sec. 6.2.3, its continuous form discretised
+exactly):
+
+    F = [[1, dt, dt^2/2], [0, 1, dt], [0, 0, 1]],
+    Q = q_j [[dt^5/20, dt^4/8, dt^3/6], [dt^4/8, dt^3/3, dt^2/2], [dt^3/6, dt^2/2, dt]],
+
+and the delayed sample H = [1, -tau, tau^2/2] (x(t - tau) = F(-tau) x(t)). Its third state is
+the drogue acceleration a cascade controller feeds forward with ``drogue_accel = "navigation"``
+(instead of differentiating the filter's velocity, which steps at each relative-navigation
+sample, with a TD). It delivers only the acceleration: the position and velocity the
+controllers receive stay the constant-velocity filter's, so a controller that does not ask for
+the acceleration flies exactly as without it.
 """
 
 from __future__ import annotations
@@ -63,6 +78,7 @@ NAV_PARAMS = dtype_of((
     Field("rel_delay_steps", (), "1", "nominal relative-navigation latency", "i8"),
     Field("rel_hold_steps", (), "1", "nominal relative-navigation update period (>= 1)", "i8"),
     Field("accel_psd", (), "m2/s3", "white-acceleration spectral density q of the drogue model"),
+    Field("jerk_psd", (), "m2/s5", "white-jerk spectral density q_j of the drogue acceleration model"),
     Field("rel_sigma_m", (3,), "m", "nominal relative-navigation noise sigma per NED axis"),
     Field("probe_body_m", (3,), "m", "probe tip in body axes (the controller's aircraft data)"),
     Field("station_tau_s", (), "s", "pre-contact station alignment time constant (0: fixed NED station)"),
@@ -79,6 +95,10 @@ NAV_STATE = dtype_of((
     Field("probe_history", (HISTORY, 3), "m", "past probe-tip estimates (ring)"),
     Field("drogue", (3, 2), "m, m/s", "drogue position and velocity per NED axis"),
     Field("drogue_cov", (3, 2, 2), "", "drogue covariance per NED axis"),
+    Field("drogue_ca", (3, 3), "m, m/s, m/s^2", "drogue position, velocity, acceleration per NED axis "
+          "(the constant-acceleration model)"),
+    Field("drogue_ca_cov", (3, 3, 3), "", "its covariance per NED axis"),
+    Field("ca_phi", (3, 3), "", "scratch: F P"),
     Field("C", (3, 3), "1", "scratch: body -> NED DCM"),
     Field("v_ned", (3,), "m/s", "scratch: INS velocity in NED"),
     Field("a_ned", (3,), "m/s^2", "scratch: specific force in NED plus gravity"),
@@ -120,6 +140,7 @@ def navigation_params(scn, dt_s: float, probe_body_m, g_mps2: float) -> np.ndarr
                          f"gain of {gain:.3g}; it must be < 1 (a lower crossover)")
     r["k_position"] = nav.position_crossover_radps
     r["accel_psd"] = nav.drogue_accel_psd
+    r["jerk_psd"] = nav.drogue_jerk_psd
     rel = sen.relative_navigation
     r["rel_sigma_m"] = [max(s + rel.noise_per_m * scn.receiver.probe_standoff_m, nav.min_rel_sigma_m)
                         for s in rel.noise]
@@ -225,6 +246,7 @@ def navigate(p, s, meas, out):
         out.drogue_rel_ned[i] = meas.drogue_rel_ned[i]
         out.wind_estimate_ned[i] = meas.wind_estimate_ned[i]
         out.drogue_vel_ned[i] = meas.drogue_vel_ned[i]
+        out.drogue_acc_ned[i] = meas.drogue_acc_ned[i]
         out.specific_force_body[i] = meas.specific_force_body[i]
     for i in range(4):
         out.attitude_quat[i] = meas.attitude_quat[i]
@@ -264,6 +286,13 @@ def navigate(p, s, meas, out):
             s.drogue_cov[i, 0, 1] = 0.0
             s.drogue_cov[i, 1, 0] = 0.0
             s.drogue_cov[i, 1, 1] = 1.0
+            for a in range(3):
+                for b in range(3):
+                    s.drogue_ca_cov[i, a, b] = 0.0
+            s.drogue_ca[i, 0], s.drogue_ca[i, 1], s.drogue_ca[i, 2] = s.drogue[i, 0], vi, 0.0
+            s.drogue_ca_cov[i, 0, 0] = p.rel_sigma_m[i] ** 2
+            s.drogue_ca_cov[i, 1, 1] = 1.0
+            s.drogue_ca_cov[i, 2, 2] = 1.0
     else:
         # propagate the CG position with the INS velocity, then correct with a new sample
         _complementary_step(s.position, s.position_history, v, meas.position_ned, k, dt, p.k_position,
@@ -300,13 +329,74 @@ def navigate(p, s, meas, out):
                 p01 = P[0, 1] - k0 * ph1
                 p11 = P[1, 1] - k1 * ph1
                 P[0, 0], P[0, 1], P[1, 0], P[1, 1] = p00, p01, p01, p11
+        _drogue_acceleration_step(p, s, meas, k, tau)
     for i in range(3):
         s.position_history[k % HISTORY, i] = s.position[i]
         s.probe_history[k % HISTORY, i] = probe[i]
         out.position_ned[i] = s.position[i]
         out.drogue_rel_ned[i] = s.drogue[i, 0] - probe[i]
         out.drogue_vel_ned[i] = s.drogue[i, 1]
+        out.drogue_acc_ned[i] = s.drogue_ca[i, 2]
     s.k = k + 1
+
+
+@kernel
+def _drogue_acceleration_step(p, s, meas, k, tau):
+    """One step of the constant-acceleration drogue filter (module docstring): predict with F and
+    Q, then, at a new relative-navigation sample (the one the constant-velocity filter takes,
+    against the same probe estimate of its time), update with H = [1, -tau, tau^2/2]."""
+    dt = p.dt_s
+    q = p.jerk_psd
+    F = s.ca_phi
+    Q00, Q01, Q02 = q * dt ** 5 / 20.0, q * dt ** 4 / 8.0, q * dt ** 3 / 6.0
+    Q11, Q12, Q22 = q * dt ** 3 / 3.0, q * dt * dt / 2.0, q * dt
+    h2 = 0.5 * dt * dt
+    for i in range(3):
+        x = s.drogue_ca[i]
+        x[0] += dt * x[1] + h2 * x[2]
+        x[1] += dt * x[2]
+        P = s.drogue_ca_cov[i]
+        for b in range(3):  # F P
+            F[0, b] = P[0, b] + dt * P[1, b] + h2 * P[2, b]
+            F[1, b] = P[1, b] + dt * P[2, b]
+            F[2, b] = P[2, b]
+        for a in range(3):  # (F P) F^T
+            P[a, 0] = F[a, 0] + dt * F[a, 1] + h2 * F[a, 2]
+            P[a, 1] = F[a, 1] + dt * F[a, 2]
+            P[a, 2] = F[a, 2]
+        P[0, 0] += Q00
+        P[1, 1] += Q11
+        P[2, 2] += Q22
+        P[0, 1] += Q01
+        P[1, 0] += Q01
+        P[0, 2] += Q02
+        P[2, 0] += Q02
+        P[1, 2] += Q12
+        P[2, 1] += Q12
+    if k % p.rel_hold_steps != 0:
+        return
+    past = s.probe_history[(k - p.rel_delay_steps) % HISTORY]
+    ht = 0.5 * tau * tau
+    for i in range(3):
+        x = s.drogue_ca[i]
+        P = s.drogue_ca_cov[i]
+        ph0 = P[0, 0] - tau * P[1, 0] + ht * P[2, 0]  # (P H^T), P symmetric
+        ph1 = P[0, 1] - tau * P[1, 1] + ht * P[2, 1]
+        ph2 = P[0, 2] - tau * P[1, 2] + ht * P[2, 2]
+        S = ph0 - tau * ph1 + ht * ph2 + p.rel_sigma_m[i] ** 2
+        innov = past[i] + meas.drogue_rel_ned[i] - (x[0] - tau * x[1] + ht * x[2])
+        k0, k1, k2 = ph0 / S, ph1 / S, ph2 / S
+        x[0] += k0 * innov
+        x[1] += k1 * innov
+        x[2] += k2 * innov
+        # P = P - K (H P), H P = (P H^T)^T
+        P[0, 0] -= k0 * ph0
+        P[0, 1] -= k0 * ph1
+        P[0, 2] -= k0 * ph2
+        P[1, 1] -= k1 * ph1
+        P[1, 2] -= k1 * ph2
+        P[2, 2] -= k2 * ph2
+        P[1, 0], P[2, 0], P[2, 1] = P[0, 1], P[0, 2], P[1, 2]
 
 
 @kernel

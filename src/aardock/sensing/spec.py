@@ -162,6 +162,7 @@ class Navigation(StrictModel):
     filter: Literal["none", "kalman"] = "none"
     position_crossover_radps: float = Field(0.5, gt=0, le=10, **_F)
     drogue_accel_psd: float = Field(1.0, gt=0, le=1000, **_F)
+    drogue_jerk_psd: float = Field(1.0, gt=0, le=1e5, **_F)
     min_rel_sigma_m: float = Field(0.01, gt=0, le=1, **_F)
     station_align_tau_s: float = Field(0.0, ge=0, le=100, **_F)
     velocity_crossover_radps: float = Field(0.0, ge=0, le=10, **_F)
