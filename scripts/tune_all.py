@@ -76,13 +76,13 @@ def _stage1_text(first: dict) -> str:
 
 
 def two_stages(scenario, c: str, budget: int, calm, kw: dict, cached: Path, retune: bool, out=None,
-               command_head: str | None = None):
+               command_head: str | None = None, calm_weight: float | None = None):
     """The two stages of the realistic world (module docstring) for controller c: stage 1 without
     the calm-air term from the scenario's gains (kept in ``cached`` and reused while its tuning key
     is the same: deterministic in its arguments), stage 2 with the term (``calm``: the calm-air
     scenario) from stage 1's gains as a file writes them. ``scenario`` and ``calm`` may be
     Scenario objects (a study's variant); the header's command is ``command_head`` and what stage 1
-    reached.
+    reached; ``calm_weight`` the calm-air term's weight in stage 2 (None: the protocol's).
     Returns (stage 1's gains and J, stage 2's tune result)."""
     from aardock.io.scenario import load_scenario
     from aardock.tuning import _updates, tune, tuning_key, written_params
@@ -99,7 +99,8 @@ def two_stages(scenario, c: str, budget: int, calm, kw: dict, cached: Path, retu
     # from the same gains
     start = base.with_updates(controller={"kind": c, **_updates(written_params(first["params"]))})
     command = command_head + _stage1_text(first) if command_head is not None else None
-    r = tune(start, c, budget, out=out, command=command, calm_on=calm, **kw)
+    weight = {} if calm_weight is None else {"calm_weight": calm_weight}
+    r = tune(start, c, budget, out=out, command=command, calm_on=calm, **weight, **kw)
     return first, r
 
 

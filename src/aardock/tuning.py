@@ -310,7 +310,8 @@ def calm_aileron_pp_rad(row: dict, travel_rad: float) -> float:
 
 
 def objective_value(rows: list[dict], window_s: float, R0: float = 0.3, duration_s: float = 100.0,
-                    calm_rows: list[dict] | None = None, aileron_travel_rad: float = math.inf) -> dict:
+                    calm_rows: list[dict] | None = None, aileron_travel_rad: float = math.inf,
+                    calm_weight: float = W_CALM) -> dict:
     """J of the module docstring from campaign rows (``campaign._row``), and its parts; with
     ``calm_rows`` (the calm-air runs, step 4) also the calm term, each calm run's aileron peak to
     peak capped at ``aileron_travel_rad``."""
@@ -340,7 +341,7 @@ def objective_value(rows: list[dict], window_s: float, R0: float = 0.3, duration
             raise ValueError("calm-air runs need the aileron's travel (aileron_travel_rad), the charge of a "
                              "diverged one")
         pp = float(np.mean([calm_aileron_pp_rad(r, aileron_travel_rad) for r in calm_rows]))
-        J += W_CALM * pp / CALM_PP_REF_RAD
+        J += calm_weight * pp / CALM_PP_REF_RAD
         out["calm_aileron_pp_rad"] = pp
     return {"J": J, **out}
 
@@ -389,16 +390,17 @@ def _rejected(base: Scenario, controller: str, params: dict) -> str | None:
 def _trial_value(pool, base: Scenario, controller: str, params: dict, training, train_seed: int,
                  train_runs: int, workers: int, calm=None) -> dict:
     """J and its parts for one trial's gains, pooled over the training scenarios; ``calm``
-    (scenario, settled hose, runs, aileron travel in rad) adds the calm-air term of step 4,
-    flown on runs 0..runs-1 of the same campaign seed."""
+    (scenario, settled hose, runs, aileron travel in rad, weight) adds the calm-air term of
+    step 4, flown on runs 0..runs-1 of the same campaign seed."""
     rows = [r for scn, hose_state in training
             for r in _evaluate(pool, scn, controller, params, train_seed, train_runs, hose_state, workers)]
-    calm_rows, travel = None, math.inf
+    calm_rows, travel, weight = None, math.inf, W_CALM
     if calm is not None:
-        calm_scn, calm_hose, calm_runs, travel = calm
+        calm_scn, calm_hose, calm_runs, travel, weight = calm
         calm_rows = _evaluate(pool, calm_scn, controller, params, train_seed, calm_runs, calm_hose, workers)
     return objective_value(rows, base.timing.duration_s - base.timing.metrics_start_s,
-                           duration_s=base.timing.duration_s, calm_rows=calm_rows, aileron_travel_rad=travel)
+                           duration_s=base.timing.duration_s, calm_rows=calm_rows, aileron_travel_rad=travel,
+                           calm_weight=weight)
 
 
 def aileron_travel_rad(scn: Scenario) -> float:
@@ -510,7 +512,7 @@ def choose_on_validation(parts: dict, trial_params: dict, top: int, value_of) ->
 def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int = 20,
          train_seed: int = 1000, workers: int = 2, sampler_seed: int = 0, out: str | Path | None = None,
          progress: bool = True, command: str | None = None, also_train_on=(), validate_runs: int = 0,
-         validate_top: int = 5, calm_on=None, calm_runs: int = 1) -> dict:
+         validate_top: int = 5, calm_on=None, calm_runs: int = 1, calm_weight: float = W_CALM) -> dict:
     """Tune one controller's free gains by the protocol of the module docstring.
 
     ``also_train_on``: further scenarios of the same world (e.g. the light-turbulence case beside
@@ -523,7 +525,9 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
     the shipped trial is chosen among the ``validate_top`` best on validation runs (step 5;
     "validation" in the result). ``calm_on``: a scenario without turbulence of the same world
     whose runs 0..calm_runs-1 (of the training seed, and of the validation seed for validation)
-    add the calm-air term to J (step 4). Everything is checked before the first run.
+    add the calm-air term to J (step 4), weighted by ``calm_weight`` (the protocol's W_CALM;
+    another weight is a study's, e.g. scripts/calm_tradeoff.py). Everything is checked before
+    the first run.
     """
     import optuna
 
@@ -564,13 +568,15 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
     for scn in extra:
         check_flight_condition(scn)
     calm = None
+    if isinstance(calm_weight, bool) or not isinstance(calm_weight, (int, float)) or not 0.0 < calm_weight <= 100.0:
+        raise ValueError(f"calm_weight = {calm_weight!r} must be a number in (0, 100]")
     if calm_on is None and calm_runs != 1:
         raise ValueError(f"calm_runs = {calm_runs!r} needs a calm-air scenario (--calm-on, e.g. --calm-on "
                          "still-air-real)")
     if calm_on is not None:
         calm_scn = check_calm_scenario(base, calm_on, calm_runs)
         check_flight_condition(calm_scn)
-        calm = (calm_scn, settled_hose(calm_scn), calm_runs, aileron_travel_rad(calm_scn))
+        calm = (calm_scn, settled_hose(calm_scn), calm_runs, aileron_travel_rad(calm_scn), calm_weight)
     space = {f"{s}.{f}": _bounds(base, s, f) for s, f in free_gains(base, controller)}
     training = [(base, settled_hose(base))] + [(scn, settled_hose(scn)) for scn in extra]
     t0 = time.perf_counter()
@@ -634,6 +640,7 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
               "train_seed": train_seed, "train_runs": train_runs, "sampler_seed": sampler_seed,
               "also_train_on": [scn.name for scn in extra],
               "calm_on": calm[0].name if calm else None, "calm_runs": calm_runs if calm else 0,
+              "calm_weight": calm_weight,
               "trials": [parts[i]["J"] for i in sorted(parts)],
               "trial_params": [trial_params[i] for i in sorted(trial_params)], "elapsed_s": time.perf_counter() - t0}
     if out is not None:
@@ -679,7 +686,8 @@ def tuned_scenario_toml(base: Scenario, result: dict, command: str | None) -> st
            else "."),
         f"# Objective J = (1 - S) + {W_RMAX} median(min(R_max, {R_CAP_M} m))/R0 + {W_ACTIVITY} "
         "mean surface rate (rad/s) + fraction of runs diverged + mean fraction of the run lost to divergence"
-        + (f" + {W_CALM} mean calm-air aileron peak to peak / {math.degrees(CALM_PP_REF_RAD):g} deg (runs "
+        + (f" + {result.get('calm_weight', W_CALM):g} mean calm-air aileron peak to peak / "
+           f"{math.degrees(CALM_PP_REF_RAD):g} deg (runs "
            f"0..{result['calm_runs'] - 1} in {result['calm_on']}, no turbulence)." if result.get("calm_on") else "."),
         f"# Start: J = {s['J']:.4f} (S = {s['success_rate']:.3f}{_calm_text(s)}); tuned: J = {o['J']:.4f} "
         f"(S = {o['success_rate']:.3f}, median R_max {o['R_max_median_m']:.3f} m{_calm_text(o)}) on the training "
