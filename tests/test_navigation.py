@@ -10,7 +10,13 @@ import pytest
 
 from aardock.io.scenario import load_scenario
 from aardock.sensing.measurement import MEASUREMENT
-from aardock.sensing.navigation import navigate, navigation_params, new_navigation_state, steady_state_gain
+from aardock.sensing.navigation import (
+    drogue_acceleration_model,
+    navigate,
+    navigation_params,
+    new_navigation_state,
+    steady_state_gain,
+)
 
 DT = 0.02
 
@@ -411,47 +417,82 @@ def test_a_run_with_the_aided_velocity_flies_and_moves_its_aileron_less_in_calm_
     assert pp[1.0] < 0.6 * pp[0.0], pp
 
 
-def _wiener_acceleration_model(dt: float, q: float):
-    """F and Q of the white-jerk (Wiener-process acceleration) model from its continuous form by
-    Van Loan's matrix exponential (scipy): an independent computation of the filter's closed-
-    form F and Q."""
+def test_constant_acceleration_model_is_the_closed_form():
+    """The white-jerk model as the filter discretises it (Van Loan's matrix exponential) equals
+    its closed form (Bar-Shalom, Li & Kirubarajan sec. 6.2.3), and the delayed-sample row is the
+    Taylor row [1, -tau, tau^2/2]: an independent computation of F, Q and H."""
+    q, tau = 3.0, 3 * DT
+    nav = _scn().with_updates(navigation={"drogue_accel_model": "constant-acceleration",
+                                          "drogue_jerk_psd": q}).navigation
+    F, Q, H, C, init = drogue_acceleration_model(nav, 1, DT, tau)
+    d = DT
+    np.testing.assert_allclose(F, [[1, d, d * d / 2], [0, 1, d], [0, 0, 1]], rtol=1e-12, atol=1e-15)
+    closed = q * np.array([[d ** 5 / 20, d ** 4 / 8, d ** 3 / 6], [d ** 4 / 8, d ** 3 / 3, d * d / 2],
+                           [d ** 3 / 6, d * d / 2, d]])
+    np.testing.assert_allclose(Q, closed, rtol=1e-9, atol=1e-20)
+    np.testing.assert_allclose(H, [1.0, -tau, tau * tau / 2], rtol=1e-12)
+    assert list(C) == [0.0, 0.0, 1.0] and init == 0.0
+
+
+def test_pendulum_model_noise_is_the_integral_of_its_response():
+    """The pendulum model's Q against the integral of e^(A s) G e^(A^T s) over one step by
+    adaptive quadrature (scipy.integrate.quad_vec), not the matrix exponential of Van Loan's
+    block, and its acceleration row is the model's dv/dt."""
+    from scipy.integrate import quad_vec
     from scipy.linalg import expm
 
-    A = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, 0.0]])
-    GQG = np.zeros((3, 3))
-    GQG[2, 2] = q
-    M = np.zeros((6, 6))
-    M[:3, :3], M[:3, 3:], M[3:, 3:] = -A, GQG, A.T
-    E = expm(M * dt)
-    F = E[3:, 3:].T
-    return F, F @ E[:3, 3:]
+    nav = _scn().navigation
+    F, Q, H, C, init = drogue_acceleration_model(nav, 1, DT, 3 * DT)
+    w, z = nav.drogue_mode_radps[1], nav.drogue_mode_damping
+    A = np.array([[0.0, 1.0, 0.0], [-w * w, -2 * z * w, w * w], [0.0, 0.0, 0.0]])
+    G = np.diag([0.0, nav.drogue_forcing_psd, nav.drogue_centre_psd])
+    Qint, _ = quad_vec(lambda u: expm(A * u) @ G @ expm(A * u).T, 0.0, DT, epsabs=1e-16, epsrel=1e-10)
+    np.testing.assert_allclose(Q, Qint, rtol=1e-6, atol=1e-18)
+    np.testing.assert_allclose(C, A[1])
+    assert init == 1.0
 
 
-def test_drogue_acceleration_filter_converges_to_the_riccati_covariance():
-    """Every-step updates: the constant-acceleration filter's covariance after a long record is
-    the Riccati steady state of the continuous white-jerk model discretised by Van Loan's method
-    (scipy), updated once with the delayed-sample H = [1, -tau, tau^2/2]."""
+@pytest.mark.parametrize("model", ["constant-acceleration", "pendulum"])
+def test_drogue_acceleration_filter_converges_to_the_riccati_covariance(model):
+    """Every-step updates: the acceleration filter's covariance after a long record is the
+    Riccati steady state of its model (scipy's solver, independent of the filter's recursion),
+    updated once with its delayed-sample row."""
     from scipy.linalg import solve_discrete_are
 
-    q, sigma, tau = 3.0, 0.02, 3 * DT
+    sigma, tau = 0.02, 3 * DT
     scn = _scn(relative_navigation={"noise": [sigma] * 3, "delay_s": tau}).with_updates(
-        navigation={"drogue_jerk_psd": q})
-    n = 4000
+        navigation={"drogue_accel_model": model, "drogue_jerk_psd": 3.0})
+    n = 6000
     zeros = np.zeros((n, 3))
     _, _, s = _feed(scn, zeros, zeros, zeros, zeros, zeros)
-    F, Q = _wiener_acceleration_model(DT, q)
-    H = np.array([[1.0, -tau, 0.5 * tau * tau]])
+    F, Q, h, _, _ = drogue_acceleration_model(scn.navigation, 1, DT, tau)
+    H = h[None, :]
     P_prior = solve_discrete_are(F.T, H.T, Q, np.array([[sigma * sigma]]))
     S = (H @ P_prior @ H.T)[0, 0] + sigma ** 2
     P_post = P_prior - P_prior @ H.T @ H @ P_prior / S
-    np.testing.assert_allclose(s[0]["drogue_ca_cov"][1], P_post, rtol=1e-6)
+    np.testing.assert_allclose(s[0]["drogue_acc_cov"][1], P_post, rtol=1e-6, atol=1e-14)
+
+
+def _acceleration_estimate(scn, cg, v, rel):
+    p = navigation_params(scn, DT, np.zeros(3), 9.80665)
+    s = new_navigation_state()
+    m, out = np.zeros(1, MEASUREMENT), np.zeros(1, MEASUREMENT)
+    m[0]["attitude_quat"] = [1.0, 0.0, 0.0, 0.0]
+    est = np.zeros((len(cg), 3))
+    for k in range(len(cg)):
+        m[0]["position_ned"], m[0]["velocity_body"], m[0]["velocity_ned"] = cg[k], v[k], v[k]
+        m[0]["drogue_rel_ned"] = rel[k]
+        navigate(p[0], s[0], m[0], out[0])
+        est[k] = out[0]["drogue_acc_ned"]
+    return est
 
 
 def test_drogue_acceleration_filter_recovers_a_constant_acceleration_through_the_latency():
     """A drogue accelerating at 0.8 m/s^2 sideways and -0.3 m/s^2 down, seen 60 ms late at
-    25 Hz without noise: the model is exact for it, so the estimate converges to the true
-    acceleration, and the constant-velocity filter's outputs are those of a run without it."""
-    scn = _scn(relative_navigation={"noise": [0.0] * 3, "delay_s": 0.06, "rate_hz": 25.0})
+    25 Hz without noise: the white-jerk model is exact for it, so the estimate converges to the
+    true acceleration, and the constant-velocity filter's outputs are those of a run without it."""
+    scn = _scn(relative_navigation={"noise": [0.0] * 3, "delay_s": 0.06, "rate_hz": 25.0}).with_updates(
+        navigation={"drogue_accel_model": "constant-acceleration"})
     n = 3000
     t = np.arange(n) * DT
     acc = np.array([0.0, 0.8, -0.3])
@@ -459,18 +500,50 @@ def test_drogue_acceleration_filter_recovers_a_constant_acceleration_through_the
     cg = np.stack([200.0 * t, np.zeros(n), np.zeros(n)], 1)
     v = np.tile([200.0, 0.0, 0.0], (n, 1))
     rel = _held_delayed(drogue - cg, 3, 2)
-    p = navigation_params(scn, DT, np.zeros(3), 9.80665)
-    s = new_navigation_state()
-    m, out = np.zeros(1, MEASUREMENT), np.zeros(1, MEASUREMENT)
-    m[0]["attitude_quat"] = [1.0, 0.0, 0.0, 0.0]
-    est = np.zeros((n, 3))
-    for k in range(n):
-        m[0]["position_ned"], m[0]["velocity_body"], m[0]["velocity_ned"] = cg[k], v[k], v[k]
-        m[0]["drogue_rel_ned"] = rel[k]
-        navigate(p[0], s[0], m[0], out[0])
-        est[k] = out[0]["drogue_acc_ned"]
+    est = _acceleration_estimate(scn, cg, v, rel)
     np.testing.assert_allclose(est[-500:], np.tile(acc, (500, 1)), atol=1e-3)
-    # the jerk density changes the acceleration filter alone
+    # the acceleration model changes the acceleration filter alone
     _, d1, _ = _feed(scn, cg, drogue, cg, rel, v)
-    _, d2, _ = _feed(scn.with_updates(navigation={"drogue_jerk_psd": 100.0}), cg, drogue, cg, rel, v)
+    _, d2, _ = _feed(scn.with_updates(navigation={"drogue_accel_model": "pendulum"}), cg, drogue, cg, rel, v)
     assert np.array_equal(d1, d2)
+
+
+def test_pendulum_filter_recovers_the_swing_of_its_own_mode():
+    """A drogue swinging 0.2 m sideways and 0.1 m vertically at the model's own undamped modes
+    about an offset centre, seen 60 ms late at 25 Hz without noise: the model is exact, so the
+    estimate converges to the true acceleration -w^2 (p - c), with no delay."""
+    scn = _scn(relative_navigation={"noise": [0.0] * 3, "delay_s": 0.06, "rate_hz": 25.0}).with_updates(
+        navigation={"drogue_mode_damping": 0.0})
+    w = np.array(scn.navigation.drogue_mode_radps)
+    n = 6000
+    t = np.arange(n) * DT
+    amp = np.array([0.0, 0.2, 0.1])
+    drogue = np.stack([200.0 * t + 2.0, 0.5 + amp[1] * np.sin(w[1] * t), -0.3 + amp[2] * np.cos(w[2] * t)], 1)
+    acc = -(w ** 2) * (drogue - np.array([0.0, 0.5, -0.3]))
+    cg = np.stack([200.0 * t, np.zeros(n), np.zeros(n)], 1)
+    v = np.tile([200.0, 0.0, 0.0], (n, 1))
+    est = _acceleration_estimate(scn, cg, v, _held_delayed(drogue - cg, 3, 2))
+    for ax in (1, 2):
+        err = est[-1000:, ax] - acc[-1000:, ax]
+        assert np.sqrt(np.mean(err ** 2)) < 0.02 * amp[ax] * w[ax] ** 2
+
+
+def test_the_pendulum_mode_is_that_of_the_hose_drogue_model():
+    """The data's drogue mode against the simulated drogue: a least-squares fit of
+    a = c0 + c1 p + c2 v to the true drogue motion of two case2-moderate-real runs (turbulence
+    seeds other than those the value was read from) finds w = sqrt(-c1) within 10 % of it,
+    sideways and vertically."""
+    import aardock
+
+    nav = load_scenario("case2-moderate-real").navigation
+    for seed in (6010, 6011):
+        scn = load_scenario("case2-moderate-real-bhosm-tuned").with_updates(flows={"seed": seed})
+        ds = aardock.simulate(scn, "bhosm")
+        t = ds["time"].values
+        m = t >= 20.0
+        for ax, col in ((1, "drogue_east"), (2, "drogue_down")):
+            x = ds[col].values
+            dx = np.gradient(x, DT)
+            a = np.gradient(dx, DT)
+            c, *_ = np.linalg.lstsq(np.stack([np.ones(m.sum()), x[m], dx[m]], 1), a[m], rcond=None)
+            assert abs(np.sqrt(-c[1]) / nav.drogue_mode_radps[ax] - 1.0) < 0.10, (seed, col, np.sqrt(-c[1]))

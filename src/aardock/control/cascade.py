@@ -131,8 +131,8 @@ CASCADE_STATE_FIELDS = (
     Field("racc", (2,), "", "TD speed factors of the reference chain"),
     Field("yz_target", (2,), "m", "CG y-z command used this step"),
     Field("yz_ref", (2,), "m", "drogue-based CG command (eq 12)"),
-    Field("yz_ref_acc", (2,), "m/s2", "the navigation filter's drogue acceleration, y and z (used with "
-          "drogue_acc_nav only)"),
+    Field("yz_ref_acc", (2,), "m/s2", "acceleration of the eq-12 command from the navigation filter's drogue "
+          "acceleration (used with drogue_acc_nav only)"),
     Field("yz_ref_rate", (2,), "m/s", "rate of yz_ref from the navigation filter's drogue velocity "
           "(used with drogue_rate_nav only; without the filter it holds minus the arm low-pass rate)"),
     Field("work64", (64,), "", "scratch of the model's lumped terms"),
@@ -151,6 +151,10 @@ CASCADE_OUTPUT_FIELDS = (
        for n in ("alpha_k", "beta_k", "mu")]
     + [Field(f"fhat_{n}", (), u, f"HOSMO disturbance estimate, loop state {n}")
        for n, u in zip(LOOP_NAMES, FHAT_UNITS, strict=True)]
+    + [Field(f"drogue_acc_{src}_{ax}", (), "m/s2", f"drogue {ax} acceleration estimate of the {what}, fed "
+             "forward when it is the configured source and ref_order >= 1")
+       for src, what in (("td", "TD on the drogue command's rate"), ("nav", "navigation filter"))
+       for ax in ("y", "z")]
 )
 CASCADE_OUTPUT = dtype_of(CASCADE_OUTPUT_FIELDS)
 
@@ -267,7 +271,9 @@ def docking_reference(p, s, meas, ac, tracking, station_yz):
     measurement (drogue minus probe tip) and the probe from the measured position and attitude.
     Before tracking the command is the pre-contact station. Fills s.yz_ref and s.yz_target, and
     s.yz_ref_rate = v_drogue - d(arm_lp)/dt from the navigation filter's drogue velocity (the
-    low-pass's own rate: (arm - arm_lp) / tau; 0 for a held arm).
+    low-pass's own rate: (arm - arm_lp) / tau; 0 for a held arm), and s.yz_ref_acc = a_drogue -
+    d2(arm_lp)/dt2 from the filter's drogue acceleration (d2(arm_lp)/dt2 = (d(arm)/dt - (arm - arm_lp) / tau)
+    / tau, d(arm)/dt = R_IB (omega x p_bp) with the measured body rates; 0 for a held arm).
     """
     C = s.C
     for i in range(2):
@@ -281,7 +287,17 @@ def docking_reference(p, s, meas, ac, tracking, station_yz):
         drogue = s.xm[j] + arm + meas.drogue_rel_ned[j]
         s.yz_ref[i] = drogue - s.probe_arm_yz[i]
         s.yz_ref_rate[i] = meas.drogue_vel_ned[j] - arm_rate
-        s.yz_ref_acc[i] = meas.drogue_acc_ned[j]
+        # the command's acceleration: the drogue's less the low-passed arm's, d/dt of its rate
+        # (arm - arm_lp) / tau, with d(arm)/dt = R_IB (omega x p_bp) from the measured rates
+        arm_lp_acc = 0.0
+        if p.probe_arm_tau_s > 0.0:
+            pb, w = ac.probe_body_m, s.xm[10:13]
+            wx = w[1] * pb[2] - w[2] * pb[1]
+            wy = w[2] * pb[0] - w[0] * pb[2]
+            wz = w[0] * pb[1] - w[1] * pb[0]
+            arm_dot = C[j, 0] * wx + C[j, 1] * wy + C[j, 2] * wz
+            arm_lp_acc = (arm_dot - arm_rate) / p.probe_arm_tau_s
+        s.yz_ref_acc[i] = meas.drogue_acc_ned[j] - arm_lp_acc
         s.yz_target[i] = s.yz_ref[i] if tracking else station_yz[i]
 
 
@@ -561,6 +577,8 @@ def outer_loops(p, s, tracking, vk_ref, rho, ac, cross, u_out, out):
     out.err_p, out.err_q, out.err_r = X[8] - ref[8], X[9] - ref[9], X[10] - ref[10]
     out.t1, out.t2, out.t1_cmd, out.t2_cmd = tm[0], tm[1], t1, t2
     out.cmd_rate_alpha_k, out.cmd_rate_beta_k, out.cmd_rate_mu = dX3c[0], dX3c[1], dX3c[2]
+    out.drogue_acc_td_y, out.drogue_acc_td_z = ra2[0], ra2[1]
+    out.drogue_acc_nav_y, out.drogue_acc_nav_z = s.yz_ref_acc[0], s.yz_ref_acc[1]
 
 
 @kernel

@@ -226,9 +226,11 @@ class Gains(StrictModel):
     sideslip_pointing_max_deg: float = Field(3.0, gt=0, le=10, **_F)
     r_acc: float = Field(50.0, gt=0, le=100000, **_F)  # TD speed factor, acceleration stage [m/s^3]
     # where the drogue acceleration fed forward (ref_order >= 1) comes from: "td" (a TD on the
-    # drogue command's rate, as r_acc says) or "navigation" (the navigation filter's constant-
-    # acceleration drogue estimate, sensing.navigation; needs [navigation] filter = "kalman");
-    # like r_acc, unused at ref_order = 0
+    # drogue command's rate, as r_acc says; the paper) or "navigation" (the navigation filter's
+    # drogue acceleration estimate, [navigation] drogue_accel_model, sensing.navigation; needs
+    # [navigation] filter = "kalman"); like r_acc, unused at ref_order = 0. Measured in
+    # docs/DROGUE-ACCELERATION.md (realistic world): no tuning chose to feed it forward, so no
+    # shipped set flies it.
     drogue_accel: Literal["td", "navigation"] = "td"
     r_jerk: float = Field(500.0, gt=0, le=1e+06, **_F)  # TD speed factor, jerk stage [m/s^4]
     td_h0_ref_factor: float | None = Field(None, gt=0, le=100, **_F)  # drogue TD chain h0/h (None: td_h0_factor)

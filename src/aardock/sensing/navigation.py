@@ -43,20 +43,25 @@ a cascade controller uses it with ``[controller.gains] drogue_rate = "navigation
 uses the sensors' nominal specification (latency, rate, noise: the scenario's ``[sensors]``),
 never the truth.
 
-**Drogue acceleration** (``drogue_acc_ned``): beside it, on the same samples, a constant-
-acceleration Kalman filter per NED axis, white jerk of spectral density q_j (the Wiener-process
-acceleration model, Bar-Shalom, Li & Kirubarajan sec. 6.2.3, its continuous form discretised
-exactly):
+**Drogue acceleration** (``drogue_acc_ned``): beside it, on the same samples, a Kalman filter
+per NED axis of a three-state linear model of the drogue (``drogue_acceleration_model``,
+discretised exactly), updated with the delayed sample's row H (x(t - tau) = e^(-A tau) x(t),
+the first row). ``[navigation] drogue_accel_model``:
 
-    F = [[1, dt, dt^2/2], [0, 1, dt], [0, 0, 1]],
-    Q = q_j [[dt^5/20, dt^4/8, dt^3/6], [dt^4/8, dt^3/3, dt^2/2], [dt^3/6, dt^2/2, dt]],
+- "pendulum": the drogue a lightly damped oscillator about a slowly wandering centre c, driven by
+  white forcing: dv/dt = -w^2 (p - c) - 2 z w v + w_f, whose acceleration estimate is the model's
+  -w^2 (p^ - c^) - 2 z w v^ (no differentiation of the noisy measurement). The trailed
+  hose-drogue swings at its own pendulum mode, and turbulence drives it there: in our hose model
+  a least-squares fit of a = c0 + c1 p + c2 v to the drogue's motion in moderate turbulence
+  explains half of its acceleration's variance (docs/DROGUE-ACCELERATION.md; w the data file's).
+- "constant-acceleration": white jerk of density q_j (the Wiener-process acceleration model,
+  Bar-Shalom, Li & Kirubarajan sec. 6.2.3), whose third state is the acceleration.
 
-and the delayed sample H = [1, -tau, tau^2/2] (x(t - tau) = F(-tau) x(t)). Its third state is
-the drogue acceleration a cascade controller feeds forward with ``drogue_accel = "navigation"``
-(instead of differentiating the filter's velocity, which steps at each relative-navigation
-sample, with a TD). It delivers only the acceleration: the position and velocity the
-controllers receive stay the constant-velocity filter's, so a controller that does not ask for
-the acceleration flies exactly as without it.
+A cascade controller feeds the estimate forward with ``[controller.gains] drogue_accel =
+"navigation"`` (instead of differentiating the filter's velocity, which steps at each
+relative-navigation sample, with a TD). It delivers only the acceleration: the position and
+velocity the controllers receive stay the constant-velocity filter's, so a controller that does
+not ask for the acceleration flies exactly as without it.
 """
 
 from __future__ import annotations
@@ -78,7 +83,11 @@ NAV_PARAMS = dtype_of((
     Field("rel_delay_steps", (), "1", "nominal relative-navigation latency", "i8"),
     Field("rel_hold_steps", (), "1", "nominal relative-navigation update period (>= 1)", "i8"),
     Field("accel_psd", (), "m2/s3", "white-acceleration spectral density q of the drogue model"),
-    Field("jerk_psd", (), "m2/s5", "white-jerk spectral density q_j of the drogue acceleration model"),
+    Field("acc_F", (3, 3, 3), "", "per NED axis: one-step transition of the drogue acceleration model"),
+    Field("acc_Q", (3, 3, 3), "", "per NED axis: its one-step process-noise covariance"),
+    Field("acc_H", (3, 3), "", "per NED axis: the delayed sample's row, x(t - tau) = H x(t) (first row of e^(-A tau))"),
+    Field("acc_C", (3, 3), "", "per NED axis: the acceleration as a row of the state, a = C x"),
+    Field("acc_init", (3,), "", "the third state at the first sample, per unit of the drogue position (0 or 1)"),
     Field("rel_sigma_m", (3,), "m", "nominal relative-navigation noise sigma per NED axis"),
     Field("probe_body_m", (3,), "m", "probe tip in body axes (the controller's aircraft data)"),
     Field("station_tau_s", (), "s", "pre-contact station alignment time constant (0: fixed NED station)"),
@@ -95,10 +104,11 @@ NAV_STATE = dtype_of((
     Field("probe_history", (HISTORY, 3), "m", "past probe-tip estimates (ring)"),
     Field("drogue", (3, 2), "m, m/s", "drogue position and velocity per NED axis"),
     Field("drogue_cov", (3, 2, 2), "", "drogue covariance per NED axis"),
-    Field("drogue_ca", (3, 3), "m, m/s, m/s^2", "drogue position, velocity, acceleration per NED axis "
-          "(the constant-acceleration model)"),
-    Field("drogue_ca_cov", (3, 3, 3), "", "its covariance per NED axis"),
-    Field("ca_phi", (3, 3), "", "scratch: F P"),
+    Field("drogue_acc_x", (3, 3), "m, m/s, *", "state of the drogue acceleration model per NED axis: "
+          "position, velocity and the acceleration (constant acceleration) or the mode's centre (pendulum)"),
+    Field("drogue_acc_cov", (3, 3, 3), "", "its covariance per NED axis"),
+    Field("acc_scratch", (3, 3), "", "scratch: F P"),
+    Field("acc_x_scratch", (3,), "", "scratch: F x"),
     Field("C", (3, 3), "1", "scratch: body -> NED DCM"),
     Field("v_ned", (3,), "m/s", "scratch: INS velocity in NED"),
     Field("a_ned", (3,), "m/s^2", "scratch: specific force in NED plus gravity"),
@@ -140,7 +150,10 @@ def navigation_params(scn, dt_s: float, probe_body_m, g_mps2: float) -> np.ndarr
                          f"gain of {gain:.3g}; it must be < 1 (a lower crossover)")
     r["k_position"] = nav.position_crossover_radps
     r["accel_psd"] = nav.drogue_accel_psd
-    r["jerk_psd"] = nav.drogue_jerk_psd
+    tau = r["rel_delay_steps"] * dt_s
+    for i in range(3):
+        r["acc_F"][i], r["acc_Q"][i], r["acc_H"][i], r["acc_C"][i], r["acc_init"][i] = \
+            drogue_acceleration_model(nav, i, dt_s, tau)
     rel = sen.relative_navigation
     r["rel_sigma_m"] = [max(s + rel.noise_per_m * scn.receiver.probe_standoff_m, nav.min_rel_sigma_m)
                         for s in rel.noise]
@@ -288,11 +301,12 @@ def navigate(p, s, meas, out):
             s.drogue_cov[i, 1, 1] = 1.0
             for a in range(3):
                 for b in range(3):
-                    s.drogue_ca_cov[i, a, b] = 0.0
-            s.drogue_ca[i, 0], s.drogue_ca[i, 1], s.drogue_ca[i, 2] = s.drogue[i, 0], vi, 0.0
-            s.drogue_ca_cov[i, 0, 0] = p.rel_sigma_m[i] ** 2
-            s.drogue_ca_cov[i, 1, 1] = 1.0
-            s.drogue_ca_cov[i, 2, 2] = 1.0
+                    s.drogue_acc_cov[i, a, b] = 0.0
+            x = s.drogue_acc_x[i]
+            x[0], x[1], x[2] = s.drogue[i, 0], vi, p.acc_init[i] * s.drogue[i, 0]
+            s.drogue_acc_cov[i, 0, 0] = p.rel_sigma_m[i] ** 2
+            s.drogue_acc_cov[i, 1, 1] = 1.0
+            s.drogue_acc_cov[i, 2, 2] = 1.0 if p.acc_init[i] == 0.0 else p.rel_sigma_m[i] ** 2
     else:
         # propagate the CG position with the INS velocity, then correct with a new sample
         _complementary_step(s.position, s.position_history, v, meas.position_ned, k, dt, p.k_position,
@@ -329,74 +343,82 @@ def navigate(p, s, meas, out):
                 p01 = P[0, 1] - k0 * ph1
                 p11 = P[1, 1] - k1 * ph1
                 P[0, 0], P[0, 1], P[1, 0], P[1, 1] = p00, p01, p01, p11
-        _drogue_acceleration_step(p, s, meas, k, tau)
+        _drogue_acceleration_step(p, s, meas, k)
     for i in range(3):
         s.position_history[k % HISTORY, i] = s.position[i]
         s.probe_history[k % HISTORY, i] = probe[i]
         out.position_ned[i] = s.position[i]
         out.drogue_rel_ned[i] = s.drogue[i, 0] - probe[i]
         out.drogue_vel_ned[i] = s.drogue[i, 1]
-        out.drogue_acc_ned[i] = s.drogue_ca[i, 2]
+        x, C = s.drogue_acc_x[i], p.acc_C[i]
+        out.drogue_acc_ned[i] = C[0] * x[0] + C[1] * x[1] + C[2] * x[2]
     s.k = k + 1
 
 
 @kernel
-def _drogue_acceleration_step(p, s, meas, k, tau):
-    """One step of the constant-acceleration drogue filter (module docstring): predict with F and
-    Q, then, at a new relative-navigation sample (the one the constant-velocity filter takes,
-    against the same probe estimate of its time), update with H = [1, -tau, tau^2/2]."""
-    dt = p.dt_s
-    q = p.jerk_psd
-    F = s.ca_phi
-    Q00, Q01, Q02 = q * dt ** 5 / 20.0, q * dt ** 4 / 8.0, q * dt ** 3 / 6.0
-    Q11, Q12, Q22 = q * dt ** 3 / 3.0, q * dt * dt / 2.0, q * dt
-    h2 = 0.5 * dt * dt
+def _drogue_acceleration_step(p, s, meas, k):
+    """One step of the drogue acceleration filter (module docstring), per NED axis: predict with
+    the model's F and Q, then, at a new relative-navigation sample (the one the constant-velocity
+    filter takes, against the same probe estimate of its time), update with its delayed-sample
+    row H."""
     for i in range(3):
-        x = s.drogue_ca[i]
-        x[0] += dt * x[1] + h2 * x[2]
-        x[1] += dt * x[2]
-        P = s.drogue_ca_cov[i]
-        for b in range(3):  # F P
-            F[0, b] = P[0, b] + dt * P[1, b] + h2 * P[2, b]
-            F[1, b] = P[1, b] + dt * P[2, b]
-            F[2, b] = P[2, b]
-        for a in range(3):  # (F P) F^T
-            P[a, 0] = F[a, 0] + dt * F[a, 1] + h2 * F[a, 2]
-            P[a, 1] = F[a, 1] + dt * F[a, 2]
-            P[a, 2] = F[a, 2]
-        P[0, 0] += Q00
-        P[1, 1] += Q11
-        P[2, 2] += Q22
-        P[0, 1] += Q01
-        P[1, 0] += Q01
-        P[0, 2] += Q02
-        P[2, 0] += Q02
-        P[1, 2] += Q12
-        P[2, 1] += Q12
+        F, Q, x, P = p.acc_F[i], p.acc_Q[i], s.drogue_acc_x[i], s.drogue_acc_cov[i]
+        fx, FP = s.acc_x_scratch, s.acc_scratch
+        for a in range(3):
+            fx[a] = F[a, 0] * x[0] + F[a, 1] * x[1] + F[a, 2] * x[2]
+            for b in range(3):
+                FP[a, b] = F[a, 0] * P[0, b] + F[a, 1] * P[1, b] + F[a, 2] * P[2, b]
+        for a in range(3):
+            x[a] = fx[a]
+            for b in range(3):
+                P[a, b] = FP[a, 0] * F[b, 0] + FP[a, 1] * F[b, 1] + FP[a, 2] * F[b, 2] + Q[a, b]
     if k % p.rel_hold_steps != 0:
         return
     past = s.probe_history[(k - p.rel_delay_steps) % HISTORY]
-    ht = 0.5 * tau * tau
+    ph = s.acc_x_scratch
     for i in range(3):
-        x = s.drogue_ca[i]
-        P = s.drogue_ca_cov[i]
-        ph0 = P[0, 0] - tau * P[1, 0] + ht * P[2, 0]  # (P H^T), P symmetric
-        ph1 = P[0, 1] - tau * P[1, 1] + ht * P[2, 1]
-        ph2 = P[0, 2] - tau * P[1, 2] + ht * P[2, 2]
-        S = ph0 - tau * ph1 + ht * ph2 + p.rel_sigma_m[i] ** 2
-        innov = past[i] + meas.drogue_rel_ned[i] - (x[0] - tau * x[1] + ht * x[2])
-        k0, k1, k2 = ph0 / S, ph1 / S, ph2 / S
-        x[0] += k0 * innov
-        x[1] += k1 * innov
-        x[2] += k2 * innov
-        # P = P - K (H P), H P = (P H^T)^T
-        P[0, 0] -= k0 * ph0
-        P[0, 1] -= k0 * ph1
-        P[0, 2] -= k0 * ph2
-        P[1, 1] -= k1 * ph1
-        P[1, 2] -= k1 * ph2
-        P[2, 2] -= k2 * ph2
-        P[1, 0], P[2, 0], P[2, 1] = P[0, 1], P[0, 2], P[1, 2]
+        H, x, P = p.acc_H[i], s.drogue_acc_x[i], s.drogue_acc_cov[i]
+        for a in range(3):  # P H^T
+            ph[a] = P[a, 0] * H[0] + P[a, 1] * H[1] + P[a, 2] * H[2]
+        S = H[0] * ph[0] + H[1] * ph[1] + H[2] * ph[2] + p.rel_sigma_m[i] ** 2
+        innov = past[i] + meas.drogue_rel_ned[i] - (H[0] * x[0] + H[1] * x[1] + H[2] * x[2])
+        for a in range(3):
+            x[a] += ph[a] / S * innov
+        for a in range(3):  # P - K (H P), K = P H^T / S, H P = (P H^T)^T
+            for b in range(3):
+                P[a, b] -= ph[a] * ph[b] / S
+
+
+def drogue_acceleration_model(nav, axis: int, dt: float, tau: float):
+    """(F, Q, H, C, init) of the drogue acceleration filter on NED axis ``axis`` (module
+    docstring): the continuous model dx/dt = A x + w, E[w w^T] = G delta, discretised exactly by
+    Van Loan's method (C. F. Van Loan, Computing integrals involving the matrix exponential,
+    IEEE TAC 23(3), 1978: exp([[-A, G], [0, A^T]] dt) gives F = e^(A dt) and Q), the delayed
+    sample's row H = first row of e^(-A tau), and the acceleration row C = dv/dt as a function
+    of the state.
+
+    "constant-acceleration": x = [p, v, a], A = [[0, 1, 0], [0, 0, 1], [0, 0, 0]],
+    G = diag(0, 0, q_j) (white jerk), C = [0, 0, 1], the third state starts at 0.
+    "pendulum": x = [p, v, c], the drogue a damped oscillator about a slowly wandering centre c,
+    dv/dt = -w^2 (p - c) - 2 z w v + white forcing, A = [[0, 1, 0], [-w^2, -2 z w, w^2], [0, 0, 0]],
+    G = diag(0, q_f, q_c), C = the second row of A; the third state starts at the position."""
+    from scipy.linalg import expm
+
+    if nav.drogue_accel_model == "constant-acceleration":
+        A = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, 0.0]])
+        G = np.diag([0.0, 0.0, nav.drogue_jerk_psd])
+        C, init = np.array([0.0, 0.0, 1.0]), 0.0
+    else:
+        w, z = nav.drogue_mode_radps[axis], nav.drogue_mode_damping
+        A = np.array([[0.0, 1.0, 0.0], [-w * w, -2.0 * z * w, w * w], [0.0, 0.0, 0.0]])
+        G = np.diag([0.0, nav.drogue_forcing_psd, nav.drogue_centre_psd])
+        C, init = A[1].copy(), 1.0
+    M = np.zeros((6, 6))
+    M[:3, :3], M[:3, 3:], M[3:, 3:] = -A, G, A.T
+    E = expm(M * dt)
+    F = E[3:, 3:].T
+    Q = F @ E[:3, 3:]
+    return F, 0.5 * (Q + Q.T), expm(-A * tau)[0], C, init
 
 
 @kernel

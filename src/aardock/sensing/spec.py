@@ -12,9 +12,10 @@ field the scenario gives for a sensor overrides the file's value of that field.
 
 from __future__ import annotations
 
+import math
 from typing import Literal
 
-from pydantic import Field, model_validator
+from pydantic import Field, field_validator, model_validator
 
 from ..io.strict import StrictModel
 
@@ -142,6 +143,18 @@ class Navigation(StrictModel):
     about 0.1 Hz, the GPS position below); q = 1 m^2/s^3 (a drogue acceleration of about 1 m/s^2
     correlated over about 1 s); sigma floor 1 cm.
 
+    The drogue acceleration estimate (``sensing.navigation``; fed forward only by a cascade
+    controller with ``drogue_accel = "navigation"``): ``drogue_accel_model`` "pendulum" (the
+    default) or "constant-acceleration" (white jerk, ``drogue_jerk_psd`` q_j). The pendulum's
+    mode ``drogue_mode_radps`` [N, E, D] is identified from our hose-drogue model: a least-squares
+    fit of a = c0 + c1 p + c2 v to the true drogue motion of case2-moderate-real runs gave
+    1.75-1.93 rad/s sideways and 1.92-2.01 rad/s vertically with no damping to speak of
+    (``tests/test_navigation.py`` refits it; the along-track value is not used by any controller),
+    so a receiver that knows its tanker's hose-drogue, as its designers would from flight test,
+    knows it. ASSUMPTION: damping 0.05 (lightly damped, a margin over the fitted ~0), forcing
+    density 0.1 m^2/s^3 and centre wander 1e-4 m^2/s, design values chosen on logged runs of the
+    turbulence seeds 6000.. (docs/DROGUE-ACCELERATION.md), not on any training or held-out seed.
+
     ``station_align_tau_s``: where the receiver holds its pre-contact station before tracking.
     0 (the paper): at the fixed NED point of the settled drogue, flown on the receiver's own
     position estimate, so every error of that estimate (INS/GPS bias and its drift) moves the
@@ -162,7 +175,19 @@ class Navigation(StrictModel):
     filter: Literal["none", "kalman"] = "none"
     position_crossover_radps: float = Field(0.5, gt=0, le=10, **_F)
     drogue_accel_psd: float = Field(1.0, gt=0, le=1000, **_F)
+    drogue_accel_model: Literal["pendulum", "constant-acceleration"] = "pendulum"
     drogue_jerk_psd: float = Field(1.0, gt=0, le=1e5, **_F)
+    drogue_mode_radps: tuple[float, float, float] = (1.85, 1.85, 2.0)
+    drogue_mode_damping: float = Field(0.05, ge=0, le=2, **_F)
+    drogue_forcing_psd: float = Field(0.1, gt=0, le=1e3, **_F)
+    drogue_centre_psd: float = Field(1e-4, gt=0, le=10, **_F)
+
+    @field_validator("drogue_mode_radps")
+    @classmethod
+    def _mode_bounded(cls, v):
+        if not all(0.0 < x <= 20.0 and math.isfinite(x) for x in v):
+            raise ValueError(f"drogue_mode_radps = {list(v)} must be three values in (0, 20] rad/s (N, E, D)")
+        return v
     min_rel_sigma_m: float = Field(0.01, gt=0, le=1, **_F)
     station_align_tau_s: float = Field(0.0, ge=0, le=100, **_F)
     velocity_crossover_radps: float = Field(0.0, ge=0, le=10, **_F)
