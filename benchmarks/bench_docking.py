@@ -1,6 +1,8 @@
 """Whole docking loop: a 100 s case2-moderate BHOSM run (20-link hose, Dryden, wake, bow
 wave, controller and observers) after compilation, beside JSBSim's bare F-16 flying 100 s at
-120 Hz. Ratio < 1 means our whole docking loop is faster than JSBSim's aircraft alone.
+120 Hz. Ratio < 1 means our whole docking loop is faster than JSBSim's aircraft alone. The
+same run in the realistic world (case2-moderate-real with the shipped BHOSM set: servos, every
+sensor, the navigation filter, the full aerodynamics) is timed beside it.
 
 The machine's speed drifts by 10-20 % over minutes here, so the three runs (ours with the
 scenario's step and in the exact model, JSBSim's) are timed in interleaved rounds and each
@@ -53,11 +55,15 @@ def main():
     two = scn.with_updates(timing={"hose_substeps": 2, "wake_every_steps": 1})
     setup2 = build(two)
     simulate(two, "bhosm", setup=setup2)  # its first run sets up nothing the timing should see
-    best = best2 = js = float("inf")
+    real = load_scenario("case2-moderate-real-bhosm-tuned")
+    setup3 = build(real)
+    simulate(real, "bhosm", setup=setup3)
+    best = best2 = best3 = js = float("inf")
     for _ in range(ROUNDS):
         b, res = best_run(simulate, scn, setup, repeats=3)
         b2, _ = best_run(simulate, two, setup2, repeats=3)
-        best, best2 = min(best, b), min(best2, b2)
+        b3, _ = best_run(simulate, real, setup3, repeats=3)
+        best, best2, best3 = min(best, b), min(best2, b2), min(best3, b3)
         j = None if js is None else jsbsim_f16_seconds(repeats=1)
         js = None if j is None else min(js, j)
     print(f"build (trim, hose settling, gust field): {build_s * 1e3:.0f} ms")
@@ -66,6 +72,8 @@ def main():
           f"(best of {ROUNDS} rounds of 3)")
     print(f"the same run in the exact model (hose_substeps = 2, wake_every_steps = 1): {best2 * 1e3:.1f} ms "
           f"(ratio {best / best2:.3f})")
+    print(f"the realistic world ({real.name}, the exact model, servos, sensors, navigation filter): "
+          f"{best3 * 1e3:.1f} ms")
     if js is None:
         print("jsbsim not installed (pip install '.[bench]'): no ratio")
         return
@@ -73,6 +81,7 @@ def main():
     print(f"ratio aardock docking loop / JSBSim bare aircraft: {best / js:.3f} (goal < 1)")
     print(f"ratio incl. build: {(best + build_s) / js:.3f}")
     print(f"ratio in the exact model: {best2 / js:.3f}")
+    print(f"the realistic world ({real.name}): {best3 * 1e3:.1f} ms, ratio to JSBSim {best3 / js:.3f}")
 
 
 if __name__ == "__main__":

@@ -14,10 +14,11 @@ study lets the search trade again: can BHOSM meet the calm-air number and the li
 what does it cost?
 
 Each row is BHOSM tuned by the shipped realistic protocol (scripts/tune_all.py's two stages:
-stage 1 without the calm-air term from the scenario's gains, kept under build/calm_tradeoff/ and
-reused while its tuning key is the same, --retune: tune again; stage 2 with the term from stage
-1's gains; the same budget, training runs 0..n-1 of campaign seed 1000 in case2-moderate-real and
-case1-light-real, validation on campaign seed 1001, calm air in still-air-real) with only the
+stage 1 without the calm-air term from the scenario's gains; stage 2 with the term from stage
+1's gains; both kept under build/calm_tradeoff/ and reused while stage 1's tuning key and stage
+2's start are the same, --retune: tune again; the same budget, training runs 0..n-1 of campaign
+seed 1000 in case2-moderate-real and case1-light-real, validation on campaign seed 1001, calm air
+in still-air-real) with only the
 calm-air weight of stage 2 changed. The first row is the shipped set (weight 0.025) as its file
 has it. Each set is flown on runs 0..m-1 of campaign seed 2027 (disjoint from the training,
 validation and the REPRODUCTION evaluation, 2026) in the three realistic cases, and in calm air:
@@ -29,6 +30,7 @@ table into docs/CALM-TRADEOFF.md (generated).
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import time
 from pathlib import Path
@@ -66,7 +68,7 @@ def targets_met(cells: dict, calm_own_deg: float) -> list[str]:
 def main():
     from aardock.io.scenario import load_scenario
     from aardock.parallel import process_pool
-    from aardock.tuning import VALIDATION_SEED_OFFSET, W_CALM, _updates
+    from aardock.tuning import VALIDATION_SEED_OFFSET, W_CALM, _updates, tuning_key
 
     ap = argparse.ArgumentParser()
     study_arguments(ap)
@@ -83,7 +85,16 @@ def main():
     cached = CACHE / f"bhosm-stage1-b{a.budget}-t{a.train_runs}-v{a.validate_runs}-{a.validate_top}.json"
     first = None
     for w in weights:
-        first, r = two_stages(SCENARIO, "bhosm", a.budget, CALM, kw, cached, a.retune, calm_weight=w)
+        # stage 2 is deterministic in its start (stage 1's gains), weight and runs: kept too
+        stage2 = CACHE / f"bhosm-stage2-w{w:g}-b{a.budget}-t{a.train_runs}-v{a.validate_runs}-{a.validate_top}.json"
+        first = json.loads(cached.read_text()) if cached.is_file() else None
+        key = tuning_key([SCENARIO, *ALSO], "bhosm")  # as two_stages keys stage 1
+        got = json.loads(stage2.read_text()) if stage2.is_file() and not a.retune else {}
+        if first is None or first.get("key") != key or got.get("stage1") != first["params"]:
+            first, r = two_stages(SCENARIO, "bhosm", a.budget, CALM, kw, cached, a.retune, calm_weight=w)
+            got = {"stage1": first["params"], **{k: r[k] for k in ("params", "objective", "start", "validation")}}
+            stage2.write_text(json.dumps(got))
+        r = got
         print(f"weight {w:g}: stage 1 J {first['objective']['J']:.4f}; stage 2 J {r['start']['J']:.4f} -> "
               f"{r['objective']['J']:.4f} ({time.perf_counter() - t0:.0f} s)", flush=True)
         sets.append((f"tuned with weight {w:g}", w, {"kind": "bhosm", **_updates(r["params"])}, r))

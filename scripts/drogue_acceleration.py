@@ -15,18 +15,18 @@ buys it back:
    forward, so the flight does not depend on it) over turbulence seeds 6000.. of
    case2-moderate-real, in the realistic world and without the relative navigation's noise. Each
    run logs the drogue acceleration estimated two ways: the paper's chain (Han's TD on the drogue
-   command's rate, the cascade's ``ra2``) and the navigation filter's constant-acceleration drogue
-   estimate (``sensing.navigation``, white-jerk density q_j, several values). Each is compared
-   over the metrics window with the true drogue acceleration (second differences of the logged
-   true drogue position, 50 Hz): its rms error, and the delay (0-1 s) at which it best matches
-   the truth with the error there.
+   command's rate, the cascade's ``ra2``) and the navigation filter's (``sensing.navigation``:
+   the constant-acceleration model at several jerk densities q_j, and the pendulum model). Each
+   is compared over the metrics window with the true drogue acceleration (second differences of
+   the logged true drogue position, 50 Hz): its rms error, and the delay (0-1 s) at which it
+   best matches the truth with the error there.
 2. **Closed loop.** BHOSM tuned for case 2 alone without the noise (the LIMITS-RETUNED protocol:
    Optuna CMA-ES, 120 trials, training runs 0..39 of campaign seed 1000, no calm term, from the
-   scenario's gains; kept under build/drogue_acceleration/ and reused while its key is the same,
-   --retune: tune again), flown on the held-out runs 0..m-1 of campaign seed 2027 with and
-   without the noise, with its acceleration feedforward on (as tuned), off (ref_order 0) and fed
-   from the filter's estimate; then BHOSM tuned in the realistic world with the filter's estimate
-   as its acceleration source (the same protocol, ref_order free as always).
+   scenario's gains), flown on the held-out runs 0..m-1 of campaign seed 2027 with and without
+   the noise, with its acceleration feedforward as tuned (the TD's), off (ref_order 0) and fed
+   from the pendulum filter; then BHOSM tuned the same way in the realistic world with each
+   filter's estimate as its acceleration source (ref_order free, as always). Each tuning is kept
+   under build/drogue_acceleration/ and reused while its key is the same (--retune: tune again).
 
 --write puts the tables into docs/DROGUE-ACCELERATION.md (generated).
 """
