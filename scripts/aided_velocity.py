@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 from _docs import emit  # scripts/_docs.py (the script's folder is on sys.path)
-from tune_all import TRAIN_SEED, check_held_out, study_arguments, two_stages
+from tune_all import TRAIN_SEED, check_held_out, study_arguments, tuned_set_text, two_stages
 
 ROOT = Path(__file__).resolve().parents[1]
 CACHE = ROOT / "build" / "aided_velocity"
@@ -152,13 +152,7 @@ def main():
     lines += ["", "The sets tuned for the INS velocity as measured (training J and calm-air figure of the chosen "
               "trial; the shipped sets' are in their files):", ""]
     for c, (r, _) in tuned_sets.items():
-        o = r["objective"]
-        gains = ", ".join(f"{k.split('.', 1)[1]} = {v:.4g}" if isinstance(v, float) else f"{k.split('.', 1)[1]} = {v}"
-                          for k, v in r["params"].items())
-        v = r["validation"]
-        vj = next(x["validation_J"] for x in v["candidates"] if x["trial"] == v["chosen"]) if v else float("nan")
-        lines.append(f"- {c.upper()}: training J {o['J']:.4f} (S = {o['success_rate']:.3f}, calm aileron "
-                     f"{math.degrees(o['calm_aileron_pp_rad']):.2f} deg), validation J {vj:.4f}; {gains}")
+        lines.append(f"- {c.upper()}: {tuned_set_text(r)}")
     lines += ["", f"This call took {time.perf_counter() - t0:.0f} s on {a.workers} processes.", ""]
     emit(lines, "AIDED-VELOCITY.md", a.write)
 

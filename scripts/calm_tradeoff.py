@@ -31,13 +31,12 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import time
 from pathlib import Path
 
 from _docs import emit  # scripts/_docs.py (the script's folder is on sys.path)
 from aided_velocity import _calm, _cells
-from tune_all import TRAIN_SEED, check_held_out, study_arguments, two_stages
+from tune_all import TRAIN_SEED, check_held_out, study_arguments, tuned_set_text, two_stages
 
 ROOT = Path(__file__).resolve().parents[1]
 CACHE = ROOT / "build" / "calm_tradeoff"
@@ -138,13 +137,7 @@ def main():
     for label, _w, _, _, r in rows:
         if r is None:
             continue
-        o = r["objective"]
-        gains = ", ".join(f"{k.split('.', 1)[1]} = {v:.4g}" if isinstance(v, float) else f"{k.split('.', 1)[1]} = {v}"
-                          for k, v in r["params"].items())
-        v = r["validation"]
-        vj = next(x["validation_J"] for x in v["candidates"] if x["trial"] == v["chosen"]) if v else float("nan")
-        lines.append(f"- {label}: training J {o['J']:.4f} (S = {o['success_rate']:.3f}, calm aileron "
-                     f"{math.degrees(o['calm_aileron_pp_rad']):.2f} deg), validation J {vj:.4f}; {gains}")
+        lines.append(f"- {label}: {tuned_set_text(r)}")
     lines += ["", f"This call took {time.perf_counter() - t0:.0f} s on {a.workers} processes.", ""]
     emit(lines, "CALM-TRADEOFF.md", a.write)
 

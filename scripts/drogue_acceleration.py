@@ -41,7 +41,9 @@ from pathlib import Path
 
 import numpy as np
 from _docs import emit  # scripts/_docs.py (the script's folder is on sys.path)
+from aided_velocity import _cells  # success [Wilson], median R_max, diverged of the held-out runs
 from realistic_limits import VARIANTS
+from tune_all import gains_text
 
 ROOT = Path(__file__).resolve().parents[1]
 CACHE = ROOT / "build" / "drogue_acceleration"
@@ -100,17 +102,6 @@ def _diag_job(args):
             out[(src, ax)] = estimate_errors(t[1:-1], truth[1:-1], ds[f"drogue_acc_{src}_{ax}"].values[1:-1],
                                              scn.timing.metrics_start_s)
     return out
-
-
-def _cells(pool, scn, runs, workers):
-    from aardock.campaign import wilson_interval
-    from aardock.tuning import _evaluate
-
-    rows = _evaluate(pool, scn, "bhosm", {}, EVAL_SEED, runs, None, workers)
-    ok = sum((not r["diverged"]) and r["status"] == "completed" and r["time_outside_R0_s"] == 0 for r in rows)
-    R = np.array([np.inf if r["diverged"] or r["status"] == "failed" else r["R_max_m"] for r in rows])
-    return {"ok": ok, "n": len(rows), "wilson": wilson_interval(ok, len(rows)), "median": float(np.median(R)),
-            "diverged": int(np.sum(np.isinf(R)))}
 
 
 def main():
@@ -199,7 +190,8 @@ def main():
     loop_rows = []
     with process_pool(a.workers) as pool:
         for wl, scn, gains, what in variants:
-            h = _cells(pool, scn.with_updates(controller={"kind": "bhosm", "gains": gains}), a.eval_runs, a.workers)
+            h = _cells(pool, scn.with_updates(controller={"kind": "bhosm", "gains": gains}), "bhosm", a.eval_runs,
+                       a.workers)
             loop_rows.append((wl, what, h))
             print(wl, what, h["ok"], h["median"], h["diverged"], flush=True)
 
@@ -235,9 +227,8 @@ def main():
     lines += ["", "The tuned gains:", ""]
     for what, t in (("tuned without the noise", t_quiet), ("tuned with the pendulum estimate", t_pend),
                     ("tuned with the constant-acceleration estimate", t_ca)):
-        gains = ", ".join(f"{k.split('.', 1)[1]} = {v:.4g}" if isinstance(v, float) else f"{k.split('.', 1)[1]} = {v}"
-                          for k, v in t["params"].items())
-        lines.append(f"- {what}: training J {t['start']['J']:.4f} -> {t['objective']['J']:.4f}; {gains}")
+        lines.append(f"- {what}: training J {t['start']['J']:.4f} -> {t['objective']['J']:.4f}; "
+                     f"{gains_text(t['params'])}")
     lines += ["", f"This call took {time.perf_counter() - t0:.0f} s on {a.workers} processes.", ""]
     emit(lines, "DROGUE-ACCELERATION.md", a.write)
 

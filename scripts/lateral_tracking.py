@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 from _docs import emit  # scripts/_docs.py (the script's folder is on sys.path)
 from ablate_departures import sign_test_p
-from tune_all import TRAIN_SEED, check_held_out, study_arguments, two_stages
+from tune_all import TRAIN_SEED, check_held_out, study_arguments, tuned_set_text, two_stages
 
 ROOT = Path(__file__).resolve().parents[1]
 CACHE = ROOT / "build" / "lateral_tracking"
@@ -243,13 +243,7 @@ def main():
             better, worse = int(np.sum((Rp < Rs) & both)), int(np.sum((Rp > Rs) & both))
             lines.append(f"| {sets[i][0]} | {sets[j][0]} | {case} | {better} | {worse} | "
                          f"{sign_test_p(better, worse):.2g} |")
-    o = r["objective"]
-    v = r["validation"]
-    vj = next(x["validation_J"] for x in v["candidates"] if x["trial"] == v["chosen"]) if v else float("nan")
-    gains = ", ".join(f"{k.split('.', 1)[1]} = {x:.4g}" if isinstance(x, float) else f"{k.split('.', 1)[1]} = {x}"
-                      for k, x in r["params"].items())
-    lines += ["", f"The tuned set with pointing: training J {o['J']:.4f} (S = {o['success_rate']:.3f}, calm aileron "
-              f"{math.degrees(o['calm_aileron_pp_rad']):.2f} deg), validation J {vj:.4f}; {gains}. The shipped "
+    lines += ["", f"The tuned set with pointing: {tuned_set_text(r)}. The shipped "
               "set's training and validation J are in its file's header.", "",
               f"This call took {time.perf_counter() - t0:.0f} s on {a.workers} processes.", ""]
     emit(lines, "LATERAL-TRACKING.md", a.write)

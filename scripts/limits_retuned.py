@@ -31,6 +31,7 @@ from pathlib import Path
 
 from _docs import emit  # scripts/_docs.py (the script's folder is on sys.path)
 from realistic_limits import IDEAL_SENSOR, VARIANTS  # the same ideal sensor and parts as that document's rows
+from tune_all import gains_text
 
 CASE = "case2-moderate-real"
 SHIPPED = "case2-moderate-real-bhosm-tuned"
@@ -173,9 +174,7 @@ def main():
                      f"{cells(ship)} |")
     lines += ["", "The retuned gains (the shipped set's are in its file):", ""]
     for label, tuned, _, _ in rows:
-        gains = ", ".join(f"{k.split('.', 1)[1]} = {v}" if isinstance(v, str) else f"{k.split('.', 1)[1]} = {v:.4g}"
-                          for k, v in tuned["params"].items())
-        lines.append(f"- {label}: {gains}")
+        lines.append(f"- {label}: {gains_text(tuned['params'])}")
     B = BASELINE.upper()
     lines += ["", f"## What the sensors cost BHOSM and {B}", "",
               f"{B}, the baseline that leads the realistic world (docs/REPRODUCTION.md section 9), tuned by the "
@@ -195,9 +194,7 @@ def main():
         lines.append(f"| {label} | {short(own_of[label])} | {short(own)} |")
     lines += ["", f"The retuned {B} gains:", ""]
     for label, tuned, _ in base_rows:
-        gains = ", ".join(f"{k.split('.', 1)[1]} = {v:.4g}" if isinstance(v, float) else f"{k.split('.', 1)[1]} = {v}"
-                          for k, v in tuned["params"].items())
-        lines.append(f"- {label}: {gains}")
+        lines.append(f"- {label}: {gains_text(tuned['params'])}")
     n_tunings = len(WORLDS) + len(BASELINE_WORLDS)
     lines += ["", f"{n_tunings} tunings ({reused} of them reused from build/limits_retuned/) and "
               f"{(2 * len(WORLDS) + len(BASELINE_WORLDS)) * a.eval_runs} held-out runs; this call took "

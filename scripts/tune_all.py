@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -67,6 +68,28 @@ def check_held_out(a, eval_seed: int, runs: int) -> None:
 
     for seed, n in ((TRAIN_SEED, a.train_runs), (TRAIN_SEED + VALIDATION_SEED_OFFSET, a.validate_runs), (2026, 500)):
         assert disjoint_seeds(seed, n, eval_seed, runs), f"seed {eval_seed} overlaps {seed}"
+
+
+def gains_text(params: dict) -> str:
+    """A tuned set's gains for a study's document: 'H1 = 0.8436, ..., drogue_rate = navigation'
+    (floats to 4 significant digits, without the section names)."""
+    return ", ".join(f"{k.split('.', 1)[1]} = {v:.4g}" if isinstance(v, float) else f"{k.split('.', 1)[1]} = {v}"
+                     for k, v in params.items())
+
+
+def validation_J(r: dict) -> float:
+    """The validation J of the trial a tuning with validation runs chose (nan without them)."""
+    v = r["validation"]
+    return next(x["validation_J"] for x in v["candidates"] if x["trial"] == v["chosen"]) if v else float("nan")
+
+
+def tuned_set_text(r: dict) -> str:
+    """A two-stage tuning's chosen set for a study's document: its training J and success rate,
+    calm-air figure and validation J, then its gains."""
+    o = r["objective"]
+    return (f"training J {o['J']:.4f} (S = {o['success_rate']:.3f}, calm aileron "
+            f"{math.degrees(o['calm_aileron_pp_rad']):.2f} deg), validation J {validation_J(r):.4f}; "
+            f"{gains_text(r['params'])}")
 
 
 def _stage1_text(first: dict) -> str:
