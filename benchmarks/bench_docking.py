@@ -4,9 +4,9 @@ wave, controller and observers) after compilation, beside JSBSim's bare F-16 fly
 same run in the realistic world (case2-moderate-real with the shipped BHOSM set: servos, every
 sensor, the navigation filter, the full aerodynamics) is timed beside it.
 
-The machine's speed drifts by 10-20 % over minutes here, so the three runs (ours with the
-scenario's step and in the exact model, JSBSim's) are timed in interleaved rounds and each
-keeps its best: a ratio compares runs that saw the same machine.
+The machine's speed drifts by 10-20 % over minutes here, so the four runs (ours with the
+scenario's step, in the exact model and in the realistic world, JSBSim's) are timed in
+interleaved rounds and each keeps its best: a ratio compares runs that saw the same machine.
 
     PYTHONPATH=src python benchmarks/bench_docking.py [--cold]
 """

@@ -35,7 +35,7 @@ import time
 from pathlib import Path
 
 from _docs import emit  # scripts/_docs.py (the script's folder is on sys.path)
-from aided_velocity import _calm, _cells
+from aided_velocity import EVAL_SEED, _calm, _cells  # the held-out seed those two fly
 from tune_all import TRAIN_SEED, check_held_out, study_arguments, tuned_set_text, two_stages
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -44,7 +44,6 @@ SCENARIO = "case2-moderate-real"
 ALSO = ("case1-light-real",)
 CALM = "still-air-real"
 CASES = ("case1-light-real", "case2-moderate-real", "case1-light-mil-real")
-EVAL_SEED = 2027
 R0 = 0.3
 CALM_TARGET_DEG = 0.5
 LIGHT_TARGET = 0.95
@@ -83,14 +82,15 @@ def main():
     sets = [(f"shipped set (weight {W_CALM:g})", W_CALM, shipped, None)]
     cached = CACHE / f"bhosm-stage1-b{a.budget}-t{a.train_runs}-v{a.validate_runs}-{a.validate_top}.json"
     first = None
-    for w in weights:
+    for i, w in enumerate(weights):
         # stage 2 is deterministic in its start (stage 1's gains), weight and runs: kept too
         stage2 = CACHE / f"bhosm-stage2-w{w:g}-b{a.budget}-t{a.train_runs}-v{a.validate_runs}-{a.validate_top}.json"
         first = json.loads(cached.read_text()) if cached.is_file() else None
         key = tuning_key([SCENARIO, *ALSO], "bhosm")  # as two_stages keys stage 1
         got = json.loads(stage2.read_text()) if stage2.is_file() and not a.retune else {}
         if first is None or first.get("key") != key or got.get("stage1") != first["params"]:
-            first, r = two_stages(SCENARIO, "bhosm", a.budget, CALM, kw, cached, a.retune, calm_weight=w)
+            # --retune tunes stage 1 again once, for the first weight; the others reuse it
+            first, r = two_stages(SCENARIO, "bhosm", a.budget, CALM, kw, cached, a.retune and i == 0, calm_weight=w)
             got = {"stage1": first["params"], **{k: r[k] for k in ("params", "objective", "start", "validation")}}
             stage2.write_text(json.dumps(got))
         r = got

@@ -41,7 +41,7 @@ from pathlib import Path
 
 import numpy as np
 from _docs import emit  # scripts/_docs.py (the script's folder is on sys.path)
-from aided_velocity import _cells  # success [Wilson], median R_max, diverged of the held-out runs
+from aided_velocity import EVAL_SEED, _cells  # success [Wilson], median R_max, diverged of runs of EVAL_SEED
 from realistic_limits import VARIANTS
 from tune_all import gains_text
 
@@ -51,7 +51,6 @@ CASE = "case2-moderate-real"
 SHIPPED = "case2-moderate-real-bhosm-tuned"
 NOISELESS = "relative navigation without noise"
 TRAIN_SEED = 1000
-EVAL_SEED = 2027
 DIAG_SEED0 = 6000
 JERK_PSDS = (0.1, 1.0, 10.0, 100.0)
 CA = "constant-acceleration"

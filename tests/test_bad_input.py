@@ -296,6 +296,7 @@ def files(tmp_path_factory):
     (d / "big.toml").write_text("[dispersions]\nturbulence_sigma_mps = [0.5, 300.0]\n")
     (d / "navrate.toml").write_text('base = "case1-light"\n[controller.gains]\ndrogue_rate = "navigation"\n')
     (d / "navacc.toml").write_text('base = "case1-light"\n[controller.gains]\ndrogue_accel = "navigation"\n')
+    (d / "navmode.toml").write_text('base = "case1-light-real"\n[navigation]\ndrogue_mode_radps = [0.0, 1.0, 2.0]\n')
     (d / "aided.toml").write_text('base = "case1-light"\n[navigation]\nvelocity_crossover_radps = 1.0\n')
     (d / "posgain.toml").write_text('base = "case1-light-real"\n[navigation]\nposition_crossover_radps = 10.0\n'
                                     '[sensors.ins_position]\nrate_hz = 1.0\n')
@@ -368,6 +369,8 @@ BAD_LINES = [
      ["drogue_rate", "navigation.filter = 'kalman'"], 2),
     ("drogue-accel-without-filter", ["run", "{d}/navacc.toml", "--out", "{d}/o6"],
      ["drogue_accel = 'navigation' needs navigation.filter = 'kalman'"], 2),
+    ("drogue-mode-not-positive", ["run", "{d}/navmode.toml", "--out", "{d}/o6"],
+     ["navmode.toml is invalid", "drogue_mode_radps = [0.0, 1.0, 2.0] must be three values in (0, 20] rad/s"], 2),
     ("aided-velocity-without-filter", ["run", "{d}/aided.toml", "--out", "{d}/o6"],
      ["aided.toml is invalid", "velocity_crossover_radps = 1 needs filter = \"kalman\""], 2),
     ("feedforward-weight-with-model-derivatives", ["run", "{d}/ffmodel.toml", "--out", "{d}/o6"],

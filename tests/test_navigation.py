@@ -420,34 +420,53 @@ def test_a_run_with_the_aided_velocity_flies_and_moves_its_aileron_less_in_calm_
 def test_constant_acceleration_model_is_the_closed_form():
     """The white-jerk model as the filter discretises it (Van Loan's matrix exponential) equals
     its closed form (Bar-Shalom, Li & Kirubarajan sec. 6.2.3), and the delayed-sample row is the
-    Taylor row [1, -tau, tau^2/2]: an independent computation of F, Q and H."""
+    Taylor row [1, -tau, tau^2/2]: an independent computation of F, Q and H. Its unused fourth
+    state has no dynamics, noise or first variance."""
     q, tau = 3.0, 3 * DT
     nav = _scn().with_updates(navigation={"drogue_accel_model": "constant-acceleration",
                                           "drogue_jerk_psd": q}).navigation
-    F, Q, H, C, init = drogue_acceleration_model(nav, 1, DT, tau)
+    F, Q, H, C, init, P0 = drogue_acceleration_model(nav, 1, DT, tau, 0.02)
     d = DT
-    np.testing.assert_allclose(F, [[1, d, d * d / 2], [0, 1, d], [0, 0, 1]], rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(F[:3, :3], [[1, d, d * d / 2], [0, 1, d], [0, 0, 1]], rtol=1e-12, atol=1e-15)
     closed = q * np.array([[d ** 5 / 20, d ** 4 / 8, d ** 3 / 6], [d ** 4 / 8, d ** 3 / 3, d * d / 2],
                            [d ** 3 / 6, d * d / 2, d]])
-    np.testing.assert_allclose(Q, closed, rtol=1e-9, atol=1e-20)
-    np.testing.assert_allclose(H, [1.0, -tau, tau * tau / 2], rtol=1e-12)
-    assert list(C) == [0.0, 0.0, 1.0] and init == 0.0
+    np.testing.assert_allclose(Q[:3, :3], closed, rtol=1e-9, atol=1e-20)
+    np.testing.assert_allclose(H[:3], [1.0, -tau, tau * tau / 2], rtol=1e-12)
+    assert list(C) == [0.0, 0.0, 1.0, 0.0] and init == 0.0
+    assert F[3, 3] == 1.0 and not F[3, :3].any() and not F[:3, 3].any() and not Q[3].any() and P0[3] == 0.0
 
 
-def test_pendulum_model_noise_is_the_integral_of_its_response():
-    """The pendulum model's Q against the integral of e^(A s) G e^(A^T s) over one step by
-    adaptive quadrature (scipy.integrate.quad_vec), not the matrix exponential of Van Loan's
-    block, and its acceleration row is the model's dv/dt."""
-    from scipy.integrate import quad_vec
-    from scipy.linalg import expm
+def _pendulum_matrices(nav, axis):
+    w, z = nav.drogue_mode_radps[axis], nav.drogue_mode_damping
+    A = np.array([[0.0, 1.0, 0.0, 0.0], [-w * w, -2 * z * w, w * w, 2 * z * w], [0.0, 0.0, 0.0, 1.0],
+                  [0.0, 0.0, 0.0, 0.0]])
+    qf, qc = nav.drogue_forcing_psd, nav.drogue_centre_psd
+    G = np.array([[0.0, 0.0, 0.0, 0.0], [0.0, qf + qc, 0.0, qc], [0.0, 0.0, 0.0, 0.0], [0.0, qc, 0.0, qc]])
+    return A, G
+
+
+def test_pendulum_model_is_its_differential_equation_integrated():
+    """The pendulum model against independent integrations of its differential equation: F
+    column by column as the free response over one step (scipy's solve_ivp, not a matrix
+    exponential), Q as the integral of F(s) G F(s)^T over the step (adaptive quadrature), and
+    the delayed-sample row H as the one that reads the position tau ago, H F(tau) = [1, 0, 0, 0]."""
+    from scipy.integrate import quad_vec, solve_ivp
 
     nav = _scn().navigation
-    F, Q, H, C, init = drogue_acceleration_model(nav, 1, DT, 3 * DT)
-    w, z = nav.drogue_mode_radps[1], nav.drogue_mode_damping
-    A = np.array([[0.0, 1.0, 0.0], [-w * w, -2 * z * w, w * w], [0.0, 0.0, 0.0]])
-    G = np.diag([0.0, nav.drogue_forcing_psd, nav.drogue_centre_psd])
-    Qint, _ = quad_vec(lambda u: expm(A * u) @ G @ expm(A * u).T, 0.0, DT, epsabs=1e-16, epsrel=1e-10)
-    np.testing.assert_allclose(Q, Qint, rtol=1e-6, atol=1e-18)
+    tau = 3 * DT
+    F, Q, H, C, init, _ = drogue_acceleration_model(nav, 1, DT, tau, 0.02)
+    A, G = _pendulum_matrices(nav, 1)
+
+    def flow(t_end, x0):
+        return solve_ivp(lambda t, x: A @ x, (0.0, t_end), x0, rtol=1e-12, atol=1e-14).y[:, -1]
+
+    F_ode = np.stack([flow(DT, e) for e in np.eye(4)], axis=1)
+    np.testing.assert_allclose(F, F_ode, rtol=1e-8, atol=1e-12)
+    Qint, _ = quad_vec(lambda u: (P := np.stack([flow(u, e) for e in np.eye(4)], axis=1)) @ G @ P.T
+                       if u > 0 else G * 0.0, 0.0, DT, epsabs=1e-16, epsrel=1e-8)
+    np.testing.assert_allclose(Q, Qint, rtol=1e-5, atol=1e-16)
+    F_tau = np.stack([flow(tau, e) for e in np.eye(4)], axis=1)
+    np.testing.assert_allclose(H @ F_tau, [1.0, 0.0, 0.0, 0.0], atol=1e-10)
     np.testing.assert_allclose(C, A[1])
     assert init == 1.0
 
@@ -456,21 +475,23 @@ def test_pendulum_model_noise_is_the_integral_of_its_response():
 def test_drogue_acceleration_filter_converges_to_the_riccati_covariance(model):
     """Every-step updates: the acceleration filter's covariance after a long record is the
     Riccati steady state of its model (scipy's solver, independent of the filter's recursion),
-    updated once with its delayed-sample row."""
+    updated once with its delayed-sample row (the constant-acceleration model on its three
+    states; its fourth stays 0)."""
     from scipy.linalg import solve_discrete_are
 
     sigma, tau = 0.02, 3 * DT
     scn = _scn(relative_navigation={"noise": [sigma] * 3, "delay_s": tau}).with_updates(
         navigation={"drogue_accel_model": model, "drogue_jerk_psd": 3.0})
-    n = 6000
+    n = 20000
     zeros = np.zeros((n, 3))
     _, _, s = _feed(scn, zeros, zeros, zeros, zeros, zeros)
-    F, Q, h, _, _ = drogue_acceleration_model(scn.navigation, 1, DT, tau)
-    H = h[None, :]
+    F, Q, h, _, _, _ = drogue_acceleration_model(scn.navigation, 1, DT, tau, sigma)
+    m = 3 if model == "constant-acceleration" else 4
+    F, Q, H = F[:m, :m], Q[:m, :m], h[None, :m]
     P_prior = solve_discrete_are(F.T, H.T, Q, np.array([[sigma * sigma]]))
     S = (H @ P_prior @ H.T)[0, 0] + sigma ** 2
     P_post = P_prior - P_prior @ H.T @ H @ P_prior / S
-    np.testing.assert_allclose(s[0]["drogue_acc_cov"][1], P_post, rtol=1e-6, atol=1e-14)
+    np.testing.assert_allclose(s[0]["drogue_acc_cov"][1][:m, :m], P_post, rtol=1e-6, atol=1e-14)
 
 
 def _acceleration_estimate(scn, cg, v, rel):
@@ -490,7 +511,8 @@ def _acceleration_estimate(scn, cg, v, rel):
 def test_drogue_acceleration_filter_recovers_a_constant_acceleration_through_the_latency():
     """A drogue accelerating at 0.8 m/s^2 sideways and -0.3 m/s^2 down, seen 60 ms late at
     25 Hz without noise: the white-jerk model is exact for it, so the estimate converges to the
-    true acceleration, and the constant-velocity filter's outputs are those of a run without it."""
+    true acceleration; and the constant-velocity filter's outputs do not depend on the
+    acceleration model."""
     scn = _scn(relative_navigation={"noise": [0.0] * 3, "delay_s": 0.06, "rate_hz": 25.0}).with_updates(
         navigation={"drogue_accel_model": "constant-acceleration"})
     n = 3000
@@ -502,41 +524,54 @@ def test_drogue_acceleration_filter_recovers_a_constant_acceleration_through_the
     rel = _held_delayed(drogue - cg, 3, 2)
     est = _acceleration_estimate(scn, cg, v, rel)
     np.testing.assert_allclose(est[-500:], np.tile(acc, (500, 1)), atol=1e-3)
-    # the acceleration model changes the acceleration filter alone
     _, d1, _ = _feed(scn, cg, drogue, cg, rel, v)
     _, d2, _ = _feed(scn.with_updates(navigation={"drogue_accel_model": "pendulum"}), cg, drogue, cg, rel, v)
     assert np.array_equal(d1, d2)
 
 
-def test_pendulum_filter_recovers_the_swing_of_its_own_mode():
-    """A drogue swinging 0.2 m sideways and 0.1 m vertically at the model's own undamped modes
-    about an offset centre, seen 60 ms late at 25 Hz without noise: the model is exact, so the
-    estimate converges to the true acceleration -w^2 (p - c), with no delay."""
+@pytest.mark.parametrize("heading", ["north", "east"])
+def test_pendulum_filter_recovers_the_swing_of_its_own_mode(heading):
+    """A drogue trailing at 200 m/s (north or east) and swinging 0.2 m sideways and 0.1 m
+    vertically at the model's own undamped modes about an offset centre, seen 60 ms late at
+    25 Hz without noise: the model is exact, so the estimate converges to the true
+    acceleration -w^2 (p - c) across the track and vertically, with no delay, and to 0 along
+    the track (the formation's speed is the centre's, not a swing)."""
     scn = _scn(relative_navigation={"noise": [0.0] * 3, "delay_s": 0.06, "rate_hz": 25.0}).with_updates(
         navigation={"drogue_mode_damping": 0.0})
     w = np.array(scn.navigation.drogue_mode_radps)
     n = 6000
     t = np.arange(n) * DT
-    amp = np.array([0.0, 0.2, 0.1])
-    drogue = np.stack([200.0 * t + 2.0, 0.5 + amp[1] * np.sin(w[1] * t), -0.3 + amp[2] * np.cos(w[2] * t)], 1)
-    acc = -(w ** 2) * (drogue - np.array([0.0, 0.5, -0.3]))
-    cg = np.stack([200.0 * t, np.zeros(n), np.zeros(n)], 1)
-    v = np.tile([200.0, 0.0, 0.0], (n, 1))
+    along, across = (0, 1) if heading == "north" else (1, 0)
+    amp = np.zeros(3)
+    amp[across], amp[2] = 0.2, 0.1
+    drogue = np.zeros((n, 3))
+    drogue[:, along] = 200.0 * t + 2.0
+    drogue[:, across] = 0.5 + amp[across] * np.sin(w[across] * t)
+    drogue[:, 2] = -0.3 + amp[2] * np.cos(w[2] * t)
+    acc = np.zeros((n, 3))
+    acc[:, across] = -(w[across] ** 2) * (drogue[:, across] - 0.5)
+    acc[:, 2] = -(w[2] ** 2) * (drogue[:, 2] + 0.3)
+    cg = np.zeros((n, 3))
+    cg[:, along] = 200.0 * t
+    v = np.zeros((n, 3))
+    v[:, along] = 200.0
     est = _acceleration_estimate(scn, cg, v, _held_delayed(drogue - cg, 3, 2))
-    for ax in (1, 2):
+    for ax in (across, 2):
         err = est[-1000:, ax] - acc[-1000:, ax]
         assert np.sqrt(np.mean(err ** 2)) < 0.02 * amp[ax] * w[ax] ** 2
+    assert np.abs(est[-1000:, along]).max() < 1e-3
 
 
 def test_the_pendulum_mode_is_that_of_the_hose_drogue_model():
     """The data's drogue mode against the simulated drogue: a least-squares fit of
-    a = c0 + c1 p + c2 v to the true drogue motion of two case2-moderate-real runs (turbulence
-    seeds other than those the value was read from) finds w = sqrt(-c1) within 10 % of it,
-    sideways and vertically."""
+    a = c0 + c1 p + c2 v to the true drogue motion of three case2-moderate-real runs pooled
+    (turbulence seeds 6030-6032, none of those the value was read from, 6000-6002) finds
+    w = sqrt(-c1) within 10 % of it, sideways and vertically."""
     import aardock
 
     nav = load_scenario("case2-moderate-real").navigation
-    for seed in (6010, 6011):
+    rows = {1: [], 2: []}
+    for seed in (6030, 6031, 6032):
         scn = load_scenario("case2-moderate-real-bhosm-tuned").with_updates(flows={"seed": seed})
         ds = aardock.simulate(scn, "bhosm")
         t = ds["time"].values
@@ -545,5 +580,10 @@ def test_the_pendulum_mode_is_that_of_the_hose_drogue_model():
             x = ds[col].values
             dx = np.gradient(x, DT)
             a = np.gradient(dx, DT)
-            c, *_ = np.linalg.lstsq(np.stack([np.ones(m.sum()), x[m], dx[m]], 1), a[m], rcond=None)
-            assert abs(np.sqrt(-c[1]) / nav.drogue_mode_radps[ax] - 1.0) < 0.10, (seed, col, np.sqrt(-c[1]))
+            # one offset per run (each run its own centre), one mode for all
+            rows[ax].append((x[m] - x[m].mean(), dx[m], a[m] - a[m].mean()))
+    for ax in (1, 2):
+        X = np.concatenate([np.stack([p, v], 1) for p, v, _ in rows[ax]])
+        y = np.concatenate([a for _, _, a in rows[ax]])
+        c, *_ = np.linalg.lstsq(X, y, rcond=None)
+        assert abs(np.sqrt(-c[0]) / nav.drogue_mode_radps[ax] - 1.0) < 0.10, (ax, np.sqrt(-c[0]))

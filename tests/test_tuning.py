@@ -303,6 +303,9 @@ def test_the_calm_term_adds_the_calm_runs_aileron_peak_to_peak():
     assert "calm_aileron_pp_rad" not in plain
     one = objective_value([row], window_s=70.0, duration_s=100.0, calm_rows=calm[:1], aileron_travel_rad=travel)
     assert one["J"] - plain["J"] == pytest.approx(0.025 * 4.0)  # 2 deg = four targets of 0.5 deg
+    heavy = objective_value([row], window_s=70.0, duration_s=100.0, calm_rows=calm[:1], aileron_travel_rad=travel,
+                            calm_weight=1.0)  # a study's weight (scripts/calm_tradeoff.py)
+    assert heavy["J"] - plain["J"] == pytest.approx(1.0 * 4.0)
     with pytest.raises(ValueError, match="no calm-air runs"):
         objective_value([row], window_s=70.0, calm_rows=[])
     with pytest.raises(ValueError, match="need the aileron's travel"):
@@ -359,6 +362,17 @@ def test_tuning_with_a_calm_scenario_flies_its_runs_in_every_trial(tmp_path):
 def test_the_calm_scenario_is_checked_before_any_run(calm, runs, msg):
     with pytest.raises(ValueError, match=msg):
         tune(load_scenario("case1-light"), "flc", budget=1, progress=False, calm_on=calm, calm_runs=runs)
+
+
+@pytest.mark.parametrize("weight, calm, msg", [
+    (0.0, "still-air-real", r"calm_weight = 0.0 must be a number in \(0, 100\]"),
+    (True, "still-air-real", r"calm_weight = True must be a number"),
+    (101.0, "still-air-real", r"calm_weight = 101.0 must be a number"),
+    (1.0, None, "calm_weight = 1.0 needs a calm-air scenario"),
+])
+def test_the_calm_weight_is_checked_before_any_run(weight, calm, msg):
+    with pytest.raises(ValueError, match=msg):
+        tune(load_scenario("case1-light-real"), "flc", budget=1, progress=False, calm_on=calm, calm_weight=weight)
 
 
 def test_a_training_scenario_that_flies_the_tuned_one_again_is_refused():

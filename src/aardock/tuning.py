@@ -570,6 +570,9 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
     calm = None
     if isinstance(calm_weight, bool) or not isinstance(calm_weight, (int, float)) or not 0.0 < calm_weight <= 100.0:
         raise ValueError(f"calm_weight = {calm_weight!r} must be a number in (0, 100]")
+    if calm_on is None and calm_weight != W_CALM:
+        raise ValueError(f"calm_weight = {calm_weight!r} needs a calm-air scenario (--calm-on, e.g. --calm-on "
+                         "still-air-real): it weighs the calm-air term")
     if calm_on is None and calm_runs != 1:
         raise ValueError(f"calm_runs = {calm_runs!r} needs a calm-air scenario (--calm-on, e.g. --calm-on "
                          "still-air-real)")

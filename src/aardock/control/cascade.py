@@ -151,9 +151,11 @@ CASCADE_OUTPUT_FIELDS = (
        for n in ("alpha_k", "beta_k", "mu")]
     + [Field(f"fhat_{n}", (), u, f"HOSMO disturbance estimate, loop state {n}")
        for n, u in zip(LOOP_NAMES, FHAT_UNITS, strict=True)]
-    + [Field(f"drogue_acc_{src}_{ax}", (), "m/s2", f"drogue {ax} acceleration estimate of the {what}, fed "
+    + [Field(f"drogue_acc_{src}_{ax}", (), "m/s2", f"acceleration of the eq-12 command, {ax}, {what}, fed "
              "forward when it is the configured source and ref_order >= 1")
-       for src, what in (("td", "TD on the drogue command's rate"), ("nav", "navigation filter"))
+       for src, what in (("td", "from the TD on the command's rate"),
+                         ("nav", "from the navigation filter's drogue acceleration (0 with the filter off) less the "
+                          "low-passed arm's"))
        for ax in ("y", "z")]
 )
 CASCADE_OUTPUT = dtype_of(CASCADE_OUTPUT_FIELDS)

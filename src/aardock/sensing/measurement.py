@@ -34,7 +34,7 @@ MEASUREMENT_FIELDS = (
     Field("drogue_vel_ned", (3,), "m/s", "drogue centre velocity, NED: the navigation filter's estimate "
           "(no sensor measures it: 0 with the filter off)"),
     Field("drogue_acc_ned", (3,), "m/s^2", "drogue centre acceleration, NED: the navigation filter's "
-          "constant-acceleration estimate (0 with the filter off)"),
+          "estimate ([navigation] drogue_accel_model; 0 with the filter off)"),
     Field("specific_force_body", (3,), "m/s^2", "IMU accelerometers: specific force, body axes"),
 )
 MEASUREMENT = dtype_of(MEASUREMENT_FIELDS)

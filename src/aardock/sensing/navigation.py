@@ -44,16 +44,17 @@ uses the sensors' nominal specification (latency, rate, noise: the scenario's ``
 never the truth.
 
 **Drogue acceleration** (``drogue_acc_ned``): beside it, on the same samples, a Kalman filter
-per NED axis of a three-state linear model of the drogue (``drogue_acceleration_model``,
+per NED axis of a four-state linear model of the drogue (``drogue_acceleration_model``,
 discretised exactly), updated with the delayed sample's row H (x(t - tau) = e^(-A tau) x(t),
 the first row). ``[navigation] drogue_accel_model``:
 
-- "pendulum": the drogue a lightly damped oscillator about a slowly wandering centre c, driven by
-  white forcing: dv/dt = -w^2 (p - c) - 2 z w v + w_f, whose acceleration estimate is the model's
-  -w^2 (p^ - c^) - 2 z w v^ (no differentiation of the noisy measurement). The trailed
-  hose-drogue swings at its own pendulum mode, and turbulence drives it there: in our hose model
-  a least-squares fit of a = c0 + c1 p + c2 v to the drogue's motion in moderate turbulence
-  explains half of its acceleration's variance (docs/DROGUE-ACCELERATION.md; w the data file's).
+- "pendulum": the drogue a lightly damped oscillator about a centre c that moves with the
+  formation, driven by white forcing: dv/dt = -w^2 (p - c) - 2 z w (v - c') + forcing, whose
+  acceleration estimate is the model's -w^2 (p^ - c^) - 2 z w (v^ - c'^) (no differentiation
+  of the noisy measurement). The trailed hose-drogue swings at its own pendulum mode, and
+  turbulence drives it there: in our hose model a least-squares fit of a = c0 + c1 p + c2 v to
+  the drogue's sideways and vertical motion in moderate turbulence explains about half of its
+  acceleration's variance (``Navigation`` gives the fit behind w; the test refits it).
 - "constant-acceleration": white jerk of density q_j (the Wiener-process acceleration model,
   Bar-Shalom, Li & Kirubarajan sec. 6.2.3), whose third state is the acceleration.
 
@@ -73,6 +74,7 @@ from ..receiver.frames import dcm_body_to_ned
 from ..records import Field, dtype_of
 
 HISTORY = 32  # ring of past estimates: the longest latency the filter compensates, in steps
+N_ACC = 4  # states of the drogue acceleration model per axis (drogue_acceleration_model)
 
 NAV_PARAMS = dtype_of((
     Field("enabled", (), "1", "1: filter on; 0: the measurement passes unchanged"),
@@ -83,11 +85,14 @@ NAV_PARAMS = dtype_of((
     Field("rel_delay_steps", (), "1", "nominal relative-navigation latency", "i8"),
     Field("rel_hold_steps", (), "1", "nominal relative-navigation update period (>= 1)", "i8"),
     Field("accel_psd", (), "m2/s3", "white-acceleration spectral density q of the drogue model"),
-    Field("acc_F", (3, 3, 3), "", "per NED axis: one-step transition of the drogue acceleration model"),
-    Field("acc_Q", (3, 3, 3), "", "per NED axis: its one-step process-noise covariance"),
-    Field("acc_H", (3, 3), "", "per NED axis: the delayed sample's row, x(t - tau) = H x(t) (first row of e^(-A tau))"),
-    Field("acc_C", (3, 3), "", "per NED axis: the acceleration as a row of the state, a = C x"),
-    Field("acc_init", (3,), "", "the third state at the first sample, per unit of the drogue position (0 or 1)"),
+    Field("acc_F", (3, N_ACC, N_ACC), "", "per NED axis: one-step transition of the drogue acceleration model"),
+    Field("acc_Q", (3, N_ACC, N_ACC), "", "per NED axis: its one-step process-noise covariance"),
+    Field("acc_H", (3, N_ACC), "", "per NED axis: the delayed sample's row, p(t - tau) = H x(t) (first row of "
+          "e^(-A tau))"),
+    Field("acc_C", (3, N_ACC), "", "per NED axis: the acceleration as a row of the state, a = C x"),
+    Field("acc_init", (3,), "", "the last two states at the first sample, per unit of the drogue position and "
+          "velocity (0 or 1)"),
+    Field("acc_P0", (3, N_ACC), "", "per NED axis: the diagonal of the covariance at the first sample"),
     Field("rel_sigma_m", (3,), "m", "nominal relative-navigation noise sigma per NED axis"),
     Field("probe_body_m", (3,), "m", "probe tip in body axes (the controller's aircraft data)"),
     Field("station_tau_s", (), "s", "pre-contact station alignment time constant (0: fixed NED station)"),
@@ -104,11 +109,12 @@ NAV_STATE = dtype_of((
     Field("probe_history", (HISTORY, 3), "m", "past probe-tip estimates (ring)"),
     Field("drogue", (3, 2), "m, m/s", "drogue position and velocity per NED axis"),
     Field("drogue_cov", (3, 2, 2), "", "drogue covariance per NED axis"),
-    Field("drogue_acc_x", (3, 3), "m, m/s, *", "state of the drogue acceleration model per NED axis: "
-          "position, velocity and the acceleration (constant acceleration) or the mode's centre (pendulum)"),
-    Field("drogue_acc_cov", (3, 3, 3), "", "its covariance per NED axis"),
-    Field("acc_scratch", (3, 3), "", "scratch: F P"),
-    Field("acc_x_scratch", (3,), "", "scratch: F x"),
+    Field("drogue_acc_x", (3, N_ACC), "m, m/s, *", "state of the drogue acceleration model per NED axis: "
+          "position, velocity, then the acceleration (constant acceleration; the last state unused) or the "
+          "swing's centre and its velocity (pendulum)"),
+    Field("drogue_acc_cov", (3, N_ACC, N_ACC), "", "its covariance per NED axis"),
+    Field("acc_scratch", (N_ACC, N_ACC), "", "scratch: F P"),
+    Field("acc_x_scratch", (N_ACC,), "", "scratch: F x, then P H^T"),
     Field("C", (3, 3), "1", "scratch: body -> NED DCM"),
     Field("v_ned", (3,), "m/s", "scratch: INS velocity in NED"),
     Field("a_ned", (3,), "m/s^2", "scratch: specific force in NED plus gravity"),
@@ -150,14 +156,14 @@ def navigation_params(scn, dt_s: float, probe_body_m, g_mps2: float) -> np.ndarr
                          f"gain of {gain:.3g}; it must be < 1 (a lower crossover)")
     r["k_position"] = nav.position_crossover_radps
     r["accel_psd"] = nav.drogue_accel_psd
-    tau = r["rel_delay_steps"] * dt_s
-    for i in range(3):
-        r["acc_F"][i], r["acc_Q"][i], r["acc_H"][i], r["acc_C"][i], r["acc_init"][i] = \
-            drogue_acceleration_model(nav, i, dt_s, tau)
     rel = sen.relative_navigation
     r["rel_sigma_m"] = [max(s + rel.noise_per_m * scn.receiver.probe_standoff_m, nav.min_rel_sigma_m)
                         for s in rel.noise]
     r["probe_body_m"] = probe_body_m
+    tau = r["rel_delay_steps"] * dt_s
+    for i in range(3):
+        r["acc_F"][i], r["acc_Q"][i], r["acc_H"][i], r["acc_C"][i], r["acc_init"][i], r["acc_P0"][i] = \
+            drogue_acceleration_model(nav, i, dt_s, tau, float(r["rel_sigma_m"][i]))
     r["station_tau_s"] = nav.station_align_tau_s
     return rec
 
@@ -299,14 +305,12 @@ def navigate(p, s, meas, out):
             s.drogue_cov[i, 0, 1] = 0.0
             s.drogue_cov[i, 1, 0] = 0.0
             s.drogue_cov[i, 1, 1] = 1.0
-            for a in range(3):
-                for b in range(3):
-                    s.drogue_acc_cov[i, a, b] = 0.0
             x = s.drogue_acc_x[i]
-            x[0], x[1], x[2] = s.drogue[i, 0], vi, p.acc_init[i] * s.drogue[i, 0]
-            s.drogue_acc_cov[i, 0, 0] = p.rel_sigma_m[i] ** 2
-            s.drogue_acc_cov[i, 1, 1] = 1.0
-            s.drogue_acc_cov[i, 2, 2] = 1.0 if p.acc_init[i] == 0.0 else p.rel_sigma_m[i] ** 2
+            x[0], x[1] = s.drogue[i, 0], vi
+            x[2], x[3] = p.acc_init[i] * s.drogue[i, 0], p.acc_init[i] * vi
+            for a in range(N_ACC):
+                for b in range(N_ACC):
+                    s.drogue_acc_cov[i, a, b] = p.acc_P0[i, a] if a == b else 0.0
     else:
         # propagate the CG position with the INS velocity, then correct with a new sample
         _complementary_step(s.position, s.position_history, v, meas.position_ned, k, dt, p.k_position,
@@ -351,7 +355,10 @@ def navigate(p, s, meas, out):
         out.drogue_rel_ned[i] = s.drogue[i, 0] - probe[i]
         out.drogue_vel_ned[i] = s.drogue[i, 1]
         x, C = s.drogue_acc_x[i], p.acc_C[i]
-        out.drogue_acc_ned[i] = C[0] * x[0] + C[1] * x[1] + C[2] * x[2]
+        acc = 0.0
+        for a in range(N_ACC):
+            acc += C[a] * x[a]
+        out.drogue_acc_ned[i] = acc
     s.k = k + 1
 
 
@@ -361,64 +368,94 @@ def _drogue_acceleration_step(p, s, meas, k):
     the model's F and Q, then, at a new relative-navigation sample (the one the constant-velocity
     filter takes, against the same probe estimate of its time), update with its delayed-sample
     row H."""
+    fx, FP = s.acc_x_scratch, s.acc_scratch
     for i in range(3):
         F, Q, x, P = p.acc_F[i], p.acc_Q[i], s.drogue_acc_x[i], s.drogue_acc_cov[i]
-        fx, FP = s.acc_x_scratch, s.acc_scratch
-        for a in range(3):
-            fx[a] = F[a, 0] * x[0] + F[a, 1] * x[1] + F[a, 2] * x[2]
-            for b in range(3):
-                FP[a, b] = F[a, 0] * P[0, b] + F[a, 1] * P[1, b] + F[a, 2] * P[2, b]
-        for a in range(3):
+        for a in range(N_ACC):
+            fx[a] = 0.0
+            for c in range(N_ACC):
+                fx[a] += F[a, c] * x[c]
+            for b in range(N_ACC):
+                FP[a, b] = 0.0
+                for c in range(N_ACC):
+                    FP[a, b] += F[a, c] * P[c, b]
+        for a in range(N_ACC):  # (F P) F^T + Q on the upper triangle, mirrored: P stays symmetric
             x[a] = fx[a]
-            for b in range(3):
-                P[a, b] = FP[a, 0] * F[b, 0] + FP[a, 1] * F[b, 1] + FP[a, 2] * F[b, 2] + Q[a, b]
+            for b in range(a, N_ACC):
+                v = Q[a, b]
+                for c in range(N_ACC):
+                    v += FP[a, c] * F[b, c]
+                P[a, b] = v
+                P[b, a] = v
     if k % p.rel_hold_steps != 0:
         return
     past = s.probe_history[(k - p.rel_delay_steps) % HISTORY]
     ph = s.acc_x_scratch
     for i in range(3):
         H, x, P = p.acc_H[i], s.drogue_acc_x[i], s.drogue_acc_cov[i]
-        for a in range(3):  # P H^T
-            ph[a] = P[a, 0] * H[0] + P[a, 1] * H[1] + P[a, 2] * H[2]
-        S = H[0] * ph[0] + H[1] * ph[1] + H[2] * ph[2] + p.rel_sigma_m[i] ** 2
-        innov = past[i] + meas.drogue_rel_ned[i] - (H[0] * x[0] + H[1] * x[1] + H[2] * x[2])
-        for a in range(3):
+        S = p.rel_sigma_m[i] ** 2
+        pred = 0.0
+        for a in range(N_ACC):  # P H^T, H P H^T + R, H x
+            ph[a] = 0.0
+            for c in range(N_ACC):
+                ph[a] += P[a, c] * H[c]
+            S += H[a] * ph[a]
+            pred += H[a] * x[a]
+        innov = past[i] + meas.drogue_rel_ned[i] - pred
+        for a in range(N_ACC):
             x[a] += ph[a] / S * innov
-        for a in range(3):  # P - K (H P), K = P H^T / S, H P = (P H^T)^T
-            for b in range(3):
+        for a in range(N_ACC):  # P - K (H P), K = P H^T / S, H P = (P H^T)^T; symmetric as above
+            for b in range(a, N_ACC):
                 P[a, b] -= ph[a] * ph[b] / S
+                P[b, a] = P[a, b]
 
 
-def drogue_acceleration_model(nav, axis: int, dt: float, tau: float):
-    """(F, Q, H, C, init) of the drogue acceleration filter on NED axis ``axis`` (module
-    docstring): the continuous model dx/dt = A x + w, E[w w^T] = G delta, discretised exactly by
-    Van Loan's method (C. F. Van Loan, Computing integrals involving the matrix exponential,
-    IEEE TAC 23(3), 1978: exp([[-A, G], [0, A^T]] dt) gives F = e^(A dt) and Q), the delayed
-    sample's row H = first row of e^(-A tau), and the acceleration row C = dv/dt as a function
-    of the state.
+def drogue_acceleration_model(nav, axis: int, dt: float, tau: float, sigma: float):
+    """(F, Q, H, C, init, P0) of the drogue acceleration filter on NED axis ``axis`` (module
+    docstring), four states: the continuous model dx/dt = A x + w, E[w w^T] = G delta,
+    discretised exactly by Van Loan's method (C. F. Van Loan, Computing integrals involving the
+    matrix exponential, IEEE TAC 23(3), 1978: exp([[-A, G], [0, A^T]] dt) gives F = e^(A dt) and
+    Q = F times its upper right block), the delayed sample's row H = first row of e^(-A tau), the
+    acceleration row C (the model's dv/dt without its noise), the weight ``init`` of the position
+    and velocity in the last two states at the first sample, and the first covariance's diagonal
+    P0 (sigma: the sample's noise).
 
-    "constant-acceleration": x = [p, v, a], A = [[0, 1, 0], [0, 0, 1], [0, 0, 0]],
-    G = diag(0, 0, q_j) (white jerk), C = [0, 0, 1], the third state starts at 0.
-    "pendulum": x = [p, v, c], the drogue a damped oscillator about a slowly wandering centre c,
-    dv/dt = -w^2 (p - c) - 2 z w v + white forcing, A = [[0, 1, 0], [-w^2, -2 z w, w^2], [0, 0, 0]],
-    G = diag(0, q_f, q_c), C = the second row of A; the third state starts at the position."""
+    "constant-acceleration": x = [p, v, a, -], white jerk of density q_j:
+    A = [[0, 1, 0, 0], [0, 0, 1, 0], 0, 0], G = diag(0, 0, q_j, 0), C = [0, 0, 1, 0]; the unused
+    fourth state stays 0 (no dynamics, noise or first variance).
+    "pendulum": x = [p, v, c, c'], the drogue a damped oscillator about a centre c that moves with
+    the formation (white centre acceleration of density q_c): the swing e = p - c obeys
+    e'' = -w^2 e - 2 z w e' + f (white forcing of density q_f) and c'' = g_c, so
+    v' = -w^2 (p - c) - 2 z w (v - c') + f + g_c:
+    A = [[0, 1, 0, 0], [-w^2, -2 z w, w^2, 2 z w], [0, 0, 0, 1], 0], G = [[0, 0, 0, 0],
+    [0, q_f + q_c, 0, q_c], [0, 0, 0, 0], [0, q_c, 0, q_c]], C = the second row of A. The centre
+    starts at the position and moving at the velocity (the drogue trails at the formation's
+    speed, so its mean velocity is the centre's, not a swing).
+
+    ASSUMPTION (P0): the position to the sample's noise, every velocity to 1 m/s and the
+    acceleration to 1 m/s^2 (1-sigma): loose enough that the first seconds of samples set them."""
     from scipy.linalg import expm
 
+    A, G = np.zeros((N_ACC, N_ACC)), np.zeros((N_ACC, N_ACC))
+    A[0, 1] = 1.0
     if nav.drogue_accel_model == "constant-acceleration":
-        A = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, 0.0]])
-        G = np.diag([0.0, 0.0, nav.drogue_jerk_psd])
-        C, init = np.array([0.0, 0.0, 1.0]), 0.0
+        A[1, 2] = 1.0
+        G[2, 2] = nav.drogue_jerk_psd
+        C, init, P0 = A[1].copy(), 0.0, np.array([sigma * sigma, 1.0, 1.0, 0.0])
     else:
         w, z = nav.drogue_mode_radps[axis], nav.drogue_mode_damping
-        A = np.array([[0.0, 1.0, 0.0], [-w * w, -2.0 * z * w, w * w], [0.0, 0.0, 0.0]])
-        G = np.diag([0.0, nav.drogue_forcing_psd, nav.drogue_centre_psd])
-        C, init = A[1].copy(), 1.0
-    M = np.zeros((6, 6))
-    M[:3, :3], M[:3, 3:], M[3:, 3:] = -A, G, A.T
+        A[1] = [-w * w, -2.0 * z * w, w * w, 2.0 * z * w]
+        A[2, 3] = 1.0
+        qf, qc = nav.drogue_forcing_psd, nav.drogue_centre_psd
+        G[1, 1], G[1, 3], G[3, 1], G[3, 3] = qf + qc, qc, qc, qc
+        C, init, P0 = A[1].copy(), 1.0, np.array([sigma * sigma, 1.0, sigma * sigma, 1.0])
+    n = N_ACC
+    M = np.zeros((2 * n, 2 * n))
+    M[:n, :n], M[:n, n:], M[n:, n:] = -A, G, A.T
     E = expm(M * dt)
-    F = E[3:, 3:].T
-    Q = F @ E[:3, 3:]
-    return F, 0.5 * (Q + Q.T), expm(-A * tau)[0], C, init
+    F = E[n:, n:].T
+    Q = F @ E[:n, n:]
+    return F, 0.5 * (Q + Q.T), expm(-A * tau)[0], C, init, P0
 
 
 @kernel

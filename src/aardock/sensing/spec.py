@@ -145,15 +145,22 @@ class Navigation(StrictModel):
 
     The drogue acceleration estimate (``sensing.navigation``; fed forward only by a cascade
     controller with ``drogue_accel = "navigation"``): ``drogue_accel_model`` "pendulum" (the
-    default) or "constant-acceleration" (white jerk, ``drogue_jerk_psd`` q_j). The pendulum's
-    mode ``drogue_mode_radps`` [N, E, D] is identified from our hose-drogue model: a least-squares
-    fit of a = c0 + c1 p + c2 v to the true drogue motion of case2-moderate-real runs gave
-    1.75-1.93 rad/s sideways and 1.92-2.01 rad/s vertically with no damping to speak of
-    (``tests/test_navigation.py`` refits it; the along-track value is not used by any controller),
-    so a receiver that knows its tanker's hose-drogue, as its designers would from flight test,
-    knows it. ASSUMPTION: damping 0.05 (lightly damped, a margin over the fitted ~0), forcing
-    density 0.1 m^2/s^3 and centre wander 1e-4 m^2/s, design values chosen on logged runs of the
-    turbulence seeds 6000.. (docs/DROGUE-ACCELERATION.md), not on any training or held-out seed.
+    default) or "constant-acceleration" (white jerk of density ``drogue_jerk_psd`` q_j, m^2/s^5;
+    ASSUMPTION: 1, a drogue acceleration that changes by about 1 m/s^2 in a second;
+    docs/DROGUE-ACCELERATION.md measures 0.1-100). The pendulum's mode ``drogue_mode_radps``
+    [N, E, D] is identified from our hose-drogue model, for its hose and flight condition only: a
+    least-squares fit of a = c0 + c1 p + c2 v to the true drogue motion of case2-moderate-real
+    runs (the shipped BHOSM set, turbulence seeds 6000-6002) gave w = sqrt(-c1) = 1.75-1.93
+    rad/s sideways and 1.92-2.01 rad/s vertically, with no damping to speak of
+    (``tests/test_navigation.py`` refits it on other seeds); the along-track value repeats the
+    sideways one (ASSUMPTION: not identified; no controller reads the along-track
+    acceleration). A receiver that knows its tanker's hose-drogue, as its designers would from
+    flight test, knows the mode. ASSUMPTION, design values: damping 0.05 (a margin over the
+    fitted ~0); forcing density ``drogue_forcing_psd`` 0.1 m^2/s^3, the best of 0.1, 0.3 and 1
+    in a replay of the true drogue motion of seeds 6000-6003 with the cited relative-navigation
+    noise, delay and rate (with w 1.6-2.2 rad/s); the centre's acceleration density
+    ``drogue_centre_psd`` 1e-4 m^2/s^3 (a centre that follows the formation's slow drift, not
+    the swing; not swept). The upper bounds of these fields are sanity limits, not physics.
 
     ``station_align_tau_s``: where the receiver holds its pre-contact station before tracking.
     0 (the paper): at the fixed NED point of the settled drogue, flown on the receiver's own
