@@ -229,8 +229,9 @@ class Gains(StrictModel):
     # drogue command's rate, as r_acc says; the paper) or "navigation" (the navigation filter's
     # drogue acceleration estimate, [navigation] drogue_accel_model, sensing.navigation; needs
     # [navigation] filter = "kalman"); like r_acc, unused at ref_order = 0. Measured in
-    # docs/DROGUE-ACCELERATION.md (realistic world): no tuning chose to feed it forward, so no
-    # shipped set flies it.
+    # docs/DROGUE-ACCELERATION.md (realistic world, case 2, 200 held-out runs): BHOSM tuned with
+    # either filter estimate as its source docks no more than the realistic retune without it
+    # (2 and 10 against 7), so no shipped set flies it.
     drogue_accel: Literal["td", "navigation"] = "td"
     r_jerk: float = Field(500.0, gt=0, le=1e+06, **_F)  # TD speed factor, jerk stage [m/s^4]
     td_h0_ref_factor: float | None = Field(None, gt=0, le=100, **_F)  # drogue TD chain h0/h (None: td_h0_factor)
