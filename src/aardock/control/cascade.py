@@ -390,7 +390,9 @@ def outer_loops(p, s, tracking, vk_ref, rho, ac, cross, u_out, out):
     filtering, whatever filtered_errors says) and its rate s.yz_ref_rate, from the navigation
     filter's drogue velocity (``docking_reference``); the acceleration and jerk TD chain then
     runs on that rate, which steps at each relative-navigation update (so ref_order >= 1 feeds
-    those steps forward, differentiated).
+    those steps forward, differentiated). With drogue_acc_nav = 1 the acceleration fed forward
+    (ref_order >= 1), and the jerk stage's input, is the navigation filter's instead
+    (``docking_reference``'s yz_ref_acc; docs/DROGUE-ACCELERATION.md measures both sources).
     The drogue command's rate is fed forward weighted by drogue_rate_weight w (eq 14 has w = 1):
 
         nu1 = B1^-1 (-F1^ + w dX1*/dt - H1 e1),
