@@ -43,14 +43,13 @@ import numpy as np
 from _docs import emit  # scripts/_docs.py (the script's folder is on sys.path)
 from aided_velocity import EVAL_SEED, _cells  # success [Wilson], median R_max, diverged of runs of EVAL_SEED
 from realistic_limits import VARIANTS
-from tune_all import gains_text
+from tune_all import TRAIN_SEED, check_held_out, gains_text
 
 ROOT = Path(__file__).resolve().parents[1]
 CACHE = ROOT / "build" / "drogue_acceleration"
 CASE = "case2-moderate-real"
 SHIPPED = "case2-moderate-real-bhosm-tuned"
 NOISELESS = "relative navigation without noise"
-TRAIN_SEED = 1000
 DIAG_SEED0 = 6000
 JERK_PSDS = (0.1, 1.0, 10.0, 100.0)
 CA = "constant-acceleration"
@@ -106,7 +105,7 @@ def _diag_job(args):
 def main():
     from aardock.io.scenario import load_scenario
     from aardock.parallel import process_pool
-    from aardock.tuning import VALIDATION_SEED_OFFSET, _updates, disjoint_seeds, tune, tuning_key
+    from aardock.tuning import _updates, tune, tuning_key
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--budget", type=int, default=120)
@@ -117,8 +116,7 @@ def main():
     ap.add_argument("--write", action="store_true")
     ap.add_argument("--retune", action="store_true")
     a = ap.parse_args()
-    for seed, runs in ((TRAIN_SEED, a.train_runs), (TRAIN_SEED + VALIDATION_SEED_OFFSET, a.train_runs), (2026, 500)):
-        assert disjoint_seeds(seed, runs, EVAL_SEED, a.eval_runs), f"held-out seed {EVAL_SEED} overlaps {seed}"
+    check_held_out(a, EVAL_SEED, a.eval_runs)
     t0 = time.perf_counter()
     worlds = _worlds()
 

@@ -31,11 +31,10 @@ from pathlib import Path
 
 from _docs import emit  # scripts/_docs.py (the script's folder is on sys.path)
 from realistic_limits import IDEAL_SENSOR, VARIANTS  # the same ideal sensor and parts as that document's rows
-from tune_all import gains_text
+from tune_all import TRAIN_SEED, check_held_out, gains_text
 
 CASE = "case2-moderate-real"
 SHIPPED = "case2-moderate-real-bhosm-tuned"
-TRAIN_SEED = 1000
 EVAL_SEED = 2027
 R0 = 0.3
 SMOOTHER = "the realistic world, a smoother drogue estimate (navigation filter drogue acceleration density x0.1)"
@@ -97,10 +96,7 @@ def main():
     ap.add_argument("--retune", action="store_true",
                     help="tune every world again instead of reusing build/limits_retuned/ (same budget and runs)")
     a = ap.parse_args()
-    from aardock.tuning import VALIDATION_SEED_OFFSET, disjoint_seeds
-
-    for seed, runs in ((TRAIN_SEED, a.train_runs), (TRAIN_SEED + VALIDATION_SEED_OFFSET, a.train_runs), (2026, 500)):
-        assert disjoint_seeds(seed, runs, EVAL_SEED, a.eval_runs), f"held-out seed {EVAL_SEED} overlaps {seed}"
+    check_held_out(a, EVAL_SEED, a.eval_runs)
     t0 = time.perf_counter()
     shipped = load_scenario(SHIPPED).model_dump(exclude_unset=True)["controller"]
     reused = 0

@@ -63,10 +63,13 @@ def study_arguments(ap: argparse.ArgumentParser) -> None:
 
 def check_held_out(a, eval_seed: int, runs: int) -> None:
     """The held-out runs 0..runs-1 of eval_seed share no draw with the training and validation runs
-    nor with docs/REPRODUCTION.md's evaluation (campaign seed 2026, 500 runs)."""
+    nor with docs/REPRODUCTION.md's evaluation (campaign seed 2026, 500 runs). A study without
+    validation runs (no ``a.validate_runs``) is checked against as many validation runs as it
+    trains on, the shipped sets' validation seed."""
     from aardock.tuning import VALIDATION_SEED_OFFSET, disjoint_seeds
 
-    for seed, n in ((TRAIN_SEED, a.train_runs), (TRAIN_SEED + VALIDATION_SEED_OFFSET, a.validate_runs), (2026, 500)):
+    validate_runs = getattr(a, "validate_runs", a.train_runs)
+    for seed, n in ((TRAIN_SEED, a.train_runs), (TRAIN_SEED + VALIDATION_SEED_OFFSET, validate_runs), (2026, 500)):
         assert disjoint_seeds(seed, n, eval_seed, runs), f"seed {eval_seed} overlaps {seed}"
 
 
