@@ -58,7 +58,8 @@ def _as_measured(name: str):
 
 
 def _cells(pool, scn, controller, runs, workers):
-    """Success [Wilson], median and p95 R_max, diverged count of runs 0..runs-1 of EVAL_SEED."""
+    """Success [Wilson], median and p95 R_max, diverged count of runs 0..runs-1 of EVAL_SEED, and
+    the medians over them of the rms aileron and rudder rates (deg/s)."""
     from aardock.campaign import wilson_interval
     from aardock.tuning import _evaluate
 
@@ -66,7 +67,9 @@ def _cells(pool, scn, controller, runs, workers):
     ok = sum((not r["diverged"]) and r["status"] == "completed" and r["time_outside_R0_s"] == 0 for r in rows)
     R = np.array([np.inf if r["diverged"] or r["status"] == "failed" else r["R_max_m"] for r in rows])
     return {"ok": ok, "n": len(rows), "wilson": wilson_interval(ok, len(rows)), "median": float(np.median(R)),
-            "p95": float(np.percentile(R, 95)), "diverged": int(np.sum(np.isinf(R)))}
+            "p95": float(np.percentile(R, 95)), "diverged": int(np.sum(np.isinf(R))),
+            **{f"rms_{s}_rate_dps": float(np.nanmedian([r[f"rms_{s}_rate_dps"] for r in rows]))
+               for s in ("aileron", "rudder")}}
 
 
 def _calm(pool, scn, controller, runs, workers):

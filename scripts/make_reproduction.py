@@ -235,21 +235,25 @@ def comparison_section(cmp: dict, runs: int) -> list[str]:
          "in the realistic one.", "",
          "| world | scenario | controller | success [Wilson 95 %] | R_max median (m) | R_max p95 (m) | "
          "diverged | calm-air aileron p-p (deg) | calm-air rms aileron rate (deg/s) | "
-         "rms aileron rate (deg/s, median) |",
-         "|---|---|---|---|---|---|---|---|---|---|"]
+         "rms aileron rate (deg/s, median) | calm-air rudder p-p (deg) | calm-air rms rudder rate (deg/s) | "
+         "rms rudder rate (deg/s, median) |",
+         "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     n_header = len(L)
     for (world, sname, c), s in cmp.items():
         if sname == "calm":
             continue
         m = cmp.get((world, "calm", c), {})
         df = pd.read_csv(Path(s["table"]).parent / "table.csv")
-        rate = df["rms_aileron_rate_dps"].median() if "rms_aileron_rate_dps" in df else math.nan
+        rate, rudder_rate = (df[k].median() if k in df else math.nan
+                             for k in ("rms_aileron_rate_dps", "rms_rudder_rate_dps"))
         L.append(f"| {world} | {sname} | {c} | {s['success_rate']:.3f} ({s['successes']}/{s['runs']}) "
                  f"[{s['wilson95'][0]:.3f}, {s['wilson95'][1]:.3f}] | {fmt(s['R_max_median_m'])} | "
                  f"{fmt(s['R_max_p95_m'])} | {s['diverged']} | {fmt(m.get('aileron_pp_deg'), '{:.2f}')} | "
-                 f"{fmt(m.get('rms_aileron_rate_dps'), '{:.1f}')} | {fmt(rate, '{:.1f}')} |")
+                 f"{fmt(m.get('rms_aileron_rate_dps'), '{:.1f}')} | {fmt(rate, '{:.1f}')} | "
+                 f"{fmt(m.get('rudder_pp_deg'), '{:.2f}')} | {fmt(m.get('rms_rudder_rate_dps'), '{:.1f}')} | "
+                 f"{fmt(rudder_rate, '{:.1f}')} |")
     if len(L) == n_header:
-        L.append("| - | - | - | no tuned sets shipped yet (run scripts/tune_all.py) | | | | | | |")
+        L.append("| - | - | - | no tuned sets shipped yet (run scripts/tune_all.py) | | | | | | | | | |")
     L.append("")
     L += targets_section(cmp)
     return L
@@ -310,7 +314,15 @@ def targets_section(cmp: dict) -> list[str]:
           "each), `docs/LIMITS-RETUNED.md` tunes case 2 again with the sensors or the actuators "
           "made ideal, and `docs/LATERAL-TRACKING.md` measures how far and how late each tuned set's "
           "probe follows the drogue sideways, through bank or sideslip, and tunes BHOSM with sideslip "
-          "pointing (a variant, not shipped)."
+          "pointing (a variant, not shipped); `docs/DROGUE-ACCELERATION.md` measures the drogue "
+          "acceleration fed forward with and without the relative navigation's noise and flies the "
+          "navigation filter's estimates of it (a variant, not shipped), `docs/CALM-TRADEOFF.md` tunes "
+          "BHOSM with more weight on calm air, and `docs/TUNING-BUDGET.md` tunes BHOSM and LQR with four "
+          "times the budget. Where BHOSM is below LQR (the list above), "
+          "`docs/LATERAL-TRACKING.md` measures where they differ: LQR's probe follows the drogue sideways sooner and "
+          "further, through sideslip as well as bank, where BHOSM's cascade turns only through bank "
+          "(beta_k* = 0, the paper's), behind the roll loop; BHOSM tuned with sideslip pointing docks more "
+          "case-2 runs there, far fewer than LQR."
           + (f" In the paper's world, with every actuator, sensor and delay ideal, the tuned BHOSM docks "
              f"{rate(ref)} of `case2-moderate` runs (table above): the case-2 realistic target of "
              f"{SUCCESS_TARGETS[1][1]:.0%} is above what the method reaches there with nothing imperfect."

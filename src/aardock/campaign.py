@@ -299,8 +299,9 @@ def _row(k, kind, drawn, metrics, status: str | None = None):
     for key in ("R_max_m", "time_outside_R0_s", "itae_y", "itae_z", "itae_vk", "max_abs_ey_m",
                 "max_abs_ez_m", "rms_aileron", "rms_elevator", "rms_rudder", "rms_throttle",
                 "tv_aileron", "tv_elevator", "tv_rudder", "tv_throttle", "aileron_pp_deg",
-                "elevator_pp_deg", "max_aileron_rate_dps", "max_elevator_rate_dps", "rms_aileron_rate_dps",
-                "rms_elevator_rate_dps", "divergence_time_s"):
+                "elevator_pp_deg", "rudder_pp_deg", "max_aileron_rate_dps", "max_elevator_rate_dps",
+                "max_rudder_rate_dps", "rms_aileron_rate_dps", "rms_elevator_rate_dps", "rms_rudder_rate_dps",
+                "divergence_time_s"):
         v = metrics.get(key, math.nan)
         row[key] = float(v) if v is not None else math.nan
     row["diverged"] = bool(metrics.get("diverged", False)) and status != "failed"

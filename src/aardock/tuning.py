@@ -93,10 +93,13 @@ Procedure (the same for every controller, in code so that nobody tunes one by ha
    with S the success rate (R <= R0 over the metrics window, no divergence), R_max per run,
    TV_a, TV_e the total variation of the applied aileron and elevator over the window of
    length T (rad; so the third term is a mean surface rate in rad/s, the control-activity
-   penalty), D the fraction of runs that diverged and lost the fraction of the run a divergence
-   cut off (0 for a run that did not diverge), which tells "diverged at 5 s" from "diverged at
-   90 s" where every trial diverges. With a calm-air scenario (``calm_on``: the same world without
-   turbulence, in the realistic world ``still-air-real``) J also has
+   penalty; the rudder is not counted: a study, ``tune(activity=ACTIVITY_SURFACES)``, measures
+   what counting it changes, because the realistic LQR set tuned without it docks through
+   sideslip with a rate-limited rudder in calm air, docs/RUDDER-ACTIVITY.md), D the fraction of
+   runs that diverged and lost the fraction of the run a divergence cut off (0 for a run that did
+   not diverge), which tells "diverged at 5 s" from "diverged at 90 s" where every trial diverges.
+   With a calm-air scenario (``calm_on``: the same world without turbulence, in the realistic
+   world ``still-air-real``) J also has
 
        + 0.025 mean(pp_calm) / 0.5 deg
 
@@ -160,6 +163,10 @@ RANGE_FACTOR = 4.0
 R_CAP_M = 3.0
 W_RMAX = 0.1
 W_ACTIVITY = 0.1
+# the surfaces whose total variation the activity term counts (step 4): the shipped sets' objective;
+# a study may add the rudder (``tune(activity=...)``, scripts/rudder_activity.py)
+ACTIVITY = ("aileron", "elevator")
+ACTIVITY_SURFACES = ("aileron", "elevator", "rudder")
 # the calm-air term (step 4): W_CALM per CALM_PP_REF_RAD of calm-air aileron peak to peak
 W_CALM = 0.025
 CALM_PP_REF_RAD = math.radians(0.5)  # the calm-air target asked of BHOSM in the realistic world
@@ -311,10 +318,10 @@ def calm_aileron_pp_rad(row: dict, travel_rad: float) -> float:
 
 def objective_value(rows: list[dict], window_s: float, R0: float = 0.3, duration_s: float = 100.0,
                     calm_rows: list[dict] | None = None, aileron_travel_rad: float = math.inf,
-                    calm_weight: float = W_CALM) -> dict:
+                    calm_weight: float = W_CALM, activity: tuple[str, ...] = ACTIVITY) -> dict:
     """J of the module docstring from campaign rows (``campaign._row``), and its parts; with
     ``calm_rows`` (the calm-air runs, step 4) also the calm term, each calm run's aileron peak to
-    peak capped at ``aileron_travel_rad``."""
+    peak capped at ``aileron_travel_rad``; ``activity``: the surfaces the activity term counts."""
     if not rows:
         raise ValueError("no training runs")
     ok = [(not r["diverged"]) and r["status"] == "completed" and r["time_outside_R0_s"] == 0 for r in rows]
@@ -323,7 +330,7 @@ def objective_value(rows: list[dict], window_s: float, R0: float = 0.3, duration
     S = float(np.mean(ok))
     rmax = [R_CAP_M if (r["diverged"] or not math.isfinite(r["R_max_m"])) else min(r["R_max_m"], R_CAP_M)
             for r in rows]
-    act = [((r.get("tv_aileron") or 0.0) + (r.get("tv_elevator") or 0.0)) / window_s for r in rows]
+    act = [sum(r.get(f"tv_{name}") or 0.0 for name in activity) / window_s for r in rows]
     act = [a if math.isfinite(a) else 0.0 for a in act]
     lost = [1.0 if f else 0.0 if not r["diverged"] else
             max(0.0, 1.0 - float(r.get("divergence_time_s") or 0.0) / duration_s)
@@ -388,10 +395,11 @@ def _rejected(base: Scenario, controller: str, params: dict) -> str | None:
 
 
 def _trial_value(pool, base: Scenario, controller: str, params: dict, training, train_seed: int,
-                 train_runs: int, workers: int, calm=None) -> dict:
+                 train_runs: int, workers: int, calm=None, activity: tuple[str, ...] = ACTIVITY) -> dict:
     """J and its parts for one trial's gains, pooled over the training scenarios; ``calm``
     (scenario, settled hose, runs, aileron travel in rad, weight) adds the calm-air term of
-    step 4, flown on runs 0..runs-1 of the same campaign seed."""
+    step 4, flown on runs 0..runs-1 of the same campaign seed; ``activity``: the surfaces the
+    activity term counts."""
     rows = [r for scn, hose_state in training
             for r in _evaluate(pool, scn, controller, params, train_seed, train_runs, hose_state, workers)]
     calm_rows, travel, weight = None, math.inf, W_CALM
@@ -400,7 +408,7 @@ def _trial_value(pool, base: Scenario, controller: str, params: dict, training, 
         calm_rows = _evaluate(pool, calm_scn, controller, params, train_seed, calm_runs, calm_hose, workers)
     return objective_value(rows, base.timing.duration_s - base.timing.metrics_start_s,
                            duration_s=base.timing.duration_s, calm_rows=calm_rows, aileron_travel_rad=travel,
-                           calm_weight=weight)
+                           calm_weight=weight, activity=activity)
 
 
 def aileron_travel_rad(scn: Scenario) -> float:
@@ -512,7 +520,8 @@ def choose_on_validation(parts: dict, trial_params: dict, top: int, value_of) ->
 def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int = 20,
          train_seed: int = 1000, workers: int = 2, sampler_seed: int = 0, out: str | Path | None = None,
          progress: bool = True, command: str | None = None, also_train_on=(), validate_runs: int = 0,
-         validate_top: int = 5, calm_on=None, calm_runs: int = 1, calm_weight: float = W_CALM) -> dict:
+         validate_top: int = 5, calm_on=None, calm_runs: int = 1, calm_weight: float = W_CALM,
+         activity: tuple[str, ...] = ACTIVITY) -> dict:
     """Tune one controller's free gains by the protocol of the module docstring.
 
     ``also_train_on``: further scenarios of the same world (e.g. the light-turbulence case beside
@@ -526,8 +535,9 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
     "validation" in the result). ``calm_on``: a scenario without turbulence of the same world
     whose runs 0..calm_runs-1 (of the training seed, and of the validation seed for validation)
     add the calm-air term to J (step 4), weighted by ``calm_weight`` (the protocol's W_CALM;
-    another weight is a study's, e.g. scripts/calm_tradeoff.py). Everything is checked before
-    the first run.
+    another weight is a study's, e.g. scripts/calm_tradeoff.py). ``activity``: the surfaces
+    (of ACTIVITY_SURFACES) whose total variation the activity term counts, the protocol's ACTIVITY
+    by default. Everything is checked before the first run.
     """
     import optuna
 
@@ -568,6 +578,10 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
     for scn in extra:
         check_flight_condition(scn)
     calm = None
+    activity = tuple(activity) if isinstance(activity, (list, tuple)) else activity
+    if (not isinstance(activity, tuple) or not activity or len(set(activity)) != len(activity)
+            or not set(activity) <= set(ACTIVITY_SURFACES)):
+        raise ValueError(f"activity = {activity!r} must name distinct surfaces among {', '.join(ACTIVITY_SURFACES)}")
     if isinstance(calm_weight, bool) or not isinstance(calm_weight, (int, float)) or not 0.0 < calm_weight <= 100.0:
         raise ValueError(f"calm_weight = {calm_weight!r} must be a number in (0, 100]")
     if calm_on is None and calm_weight != W_CALM:
@@ -611,7 +625,8 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
                 parts[trial.number] = {"J": math.inf, "rejected": why}
                 trial_params[trial.number] = dict(params)
                 raise optuna.TrialPruned(why)
-            val = _trial_value(pool, base, controller, params, training, train_seed, train_runs, workers, calm)
+            val = _trial_value(pool, base, controller, params, training, train_seed, train_runs, workers, calm,
+                               activity)
             parts[trial.number] = val
             trial_params[trial.number] = dict(params)
             if progress:
@@ -628,7 +643,7 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
             chosen, cands = choose_on_validation(
                 parts, trial_params, validate_top,
                 lambda params: _trial_value(pool, base, controller, params, training, vseed, validate_runs,
-                                            workers, calm))
+                                            workers, calm, activity))
             validation = {"seed": vseed, "runs": validate_runs, "top": validate_top, "chosen": chosen,
                           "candidates": cands}
             if progress:
@@ -643,7 +658,7 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
               "train_seed": train_seed, "train_runs": train_runs, "sampler_seed": sampler_seed,
               "also_train_on": [scn.name for scn in extra],
               "calm_on": calm[0].name if calm else None, "calm_runs": calm_runs if calm else 0,
-              "calm_weight": calm_weight,
+              "calm_weight": calm_weight, "activity": list(activity),
               "trials": [parts[i]["J"] for i in sorted(parts)],
               "trial_params": [trial_params[i] for i in sorted(trial_params)], "elapsed_s": time.perf_counter() - t0}
     if out is not None:
@@ -674,6 +689,12 @@ def _calm_text(parts: dict) -> str:
     return "" if pp is None else f", calm aileron p-p {math.degrees(pp):.2f} deg"
 
 
+def _activity_text(result: dict) -> str:
+    """The surfaces the activity term counted, where they are not the protocol's (ACTIVITY)."""
+    act = tuple(result.get("activity") or ACTIVITY)
+    return "" if act == ACTIVITY else f"; {' + '.join(act)}"
+
+
 def tuned_scenario_toml(base: Scenario, result: dict, command: str | None) -> str:
     """The tuned gains as a scenario file inheriting the starting scenario."""
     import tomli_w
@@ -688,7 +709,8 @@ def tuned_scenario_toml(base: Scenario, result: dict, command: str | None) -> st
         + (f", flown in {base.name} and in {', '.join(result['also_train_on'])}." if result.get("also_train_on")
            else "."),
         f"# Objective J = (1 - S) + {W_RMAX} median(min(R_max, {R_CAP_M} m))/R0 + {W_ACTIVITY} "
-        "mean surface rate (rad/s) + fraction of runs diverged + mean fraction of the run lost to divergence"
+        f"mean surface rate (rad/s{_activity_text(result)}) + fraction of runs diverged + mean fraction of the "
+        "run lost to divergence"
         + (f" + {result.get('calm_weight', W_CALM):g} mean calm-air aileron peak to peak / "
            f"{math.degrees(CALM_PP_REF_RAD):g} deg (runs "
            f"0..{result['calm_runs'] - 1} in {result['calm_on']}, no turbulence)." if result.get("calm_on") else "."),
