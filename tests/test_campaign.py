@@ -35,6 +35,23 @@ def test_one_and_two_workers_give_identical_tables(short, tmp_path):
     assert ta["turbulence_seed"].nunique() == 3  # run k draws its own stream
 
 
+def test_a_row_carries_each_surfaces_activity_as_the_run_metrics_have_it(short, tmp_path):
+    """The table's rudder columns (peak to peak, rms and largest rate) are the single run's
+    metrics (io.results.metrics_of), as the aileron's and the elevator's are."""
+    from aardock.campaign import Dispersions, draw_run
+    from aardock.io.results import metrics_of
+    from aardock.sim import simulate
+
+    run_campaign(short, 1, ("flc",), workers=1, out_dir=tmp_path, seed=5, progress=False)
+    row = read_table(tmp_path).iloc[0]
+    scn, _ = draw_run(short, Dispersions(), 5, 0)
+    m = metrics_of(simulate(scn, "flc", log=False))
+    for s in ("aileron", "elevator", "rudder"):
+        for key in (f"{s}_pp_deg", f"max_{s}_rate_dps", f"rms_{s}_rate_dps"):
+            assert row[key] == pytest.approx(m[key], rel=1e-12), key
+    assert row["rudder_pp_deg"] > 0.0
+
+
 def test_interrupted_campaign_resumes_to_the_same_table(short, tmp_path):
     straight = tmp_path / "straight"
     run_campaign(short, 4, ("flc",), workers=1, out_dir=straight, seed=9, batch=1,

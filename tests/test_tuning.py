@@ -129,6 +129,36 @@ def test_objective_matches_its_definition():
     assert v["success_rate"] == pytest.approx(S)
 
 
+def test_the_activity_term_counts_the_surfaces_it_is_given():
+    """The protocol's activity term is the aileron and the elevator; a study that adds the rudder
+    adds 0.1 of its mean total variation per second, and nothing else moves."""
+    rows = [dict(diverged=False, status="completed", time_outside_R0_s=0.0, R_max_m=0.1,
+                 tv_aileron=7.0, tv_elevator=7.0, tv_rudder=35.0),
+            dict(diverged=False, status="completed", time_outside_R0_s=0.0, R_max_m=0.2,
+                 tv_aileron=0.0, tv_elevator=0.0, tv_rudder=105.0)]
+    plain = objective_value(rows, window_s=70.0, duration_s=100.0)
+    assert plain == objective_value(rows, window_s=70.0, duration_s=100.0, activity=("aileron", "elevator"))
+    all3 = objective_value(rows, window_s=70.0, duration_s=100.0, activity=("aileron", "elevator", "rudder"))
+    rudder_rate = (35 / 70 + 105 / 70) / 2
+    assert all3["J"] - plain["J"] == pytest.approx(0.1 * rudder_rate)
+    assert all3["mean_surface_rate_radps"] - plain["mean_surface_rate_radps"] == pytest.approx(rudder_rate)
+    assert all3["success_rate"] == plain["success_rate"] == 1.0
+
+
+@pytest.mark.parametrize("activity", [(), ("aileron", "flap"), ("rudder", "rudder"), "rudder"])
+def test_the_activity_surfaces_are_checked_before_any_run(activity):
+    with pytest.raises(ValueError, match=r"activity = .* must name distinct surfaces among aileron, elevator, "
+                       "rudder"):
+        tune(load_scenario("case1-light-real"), "flc", budget=1, progress=False, activity=activity)
+
+
+def test_a_tuning_that_counts_the_rudder_says_so_in_its_header(tmp_path):
+    a = tune(_short(), "flc", budget=2, train_runs=1, workers=1, progress=False, out=tmp_path / "a.toml",
+             activity=("aileron", "elevator", "rudder"))
+    assert "mean surface rate (rad/s; aileron + elevator + rudder)" in (tmp_path / "a.toml").read_text()
+    assert a["activity"] == ["aileron", "elevator", "rudder"]
+
+
 def test_tuning_is_reproducible_and_writes_an_inheriting_scenario(tmp_path):
     scn = _short()
     a = tune(scn, "flc", budget=3, train_runs=2, workers=1, progress=False, out=tmp_path / "a.toml")
