@@ -68,11 +68,28 @@ REAL_VARIANTS = (
     ("tuned, the other drogue-command source", {"drogue_rate": OTHER_SOURCE}),
     ("tuned, drogue rate fed forward in full (eq 14, weight 1)", {"drogue_rate_weight": 1.0}),
 )
+# each earlier departure reverted on the tuned sets, in the realistic world (BHOSM and FLC fly the
+# super-twisting observers and the model-based derivatives; ADRC shares only the eq-12 arm)
+REAL_DEPARTURES = tuple((f"tuned, {lab}", upd) for lab, _, upd in DEPARTURES[1:])
+_ARM = ("tuned, eq-12 arm not low-passed", "tuned, eq-12 arm held (tau = 0)")
 # the drogue-command source is a tuned choice of each cascade controller: each flies the other one
 _SOURCE_ONLY = ("tuned", "tuned, the other drogue-command source")
-REAL_CONTROLLERS = {"bhosm": REAL_VARIANTS,
-                    "flc": tuple(v for v in REAL_VARIANTS if v[0] in _SOURCE_ONLY),
-                    "adrc": tuple(v for v in REAL_VARIANTS if v[0] in _SOURCE_ONLY)}
+REAL_CONTROLLERS = {"bhosm": REAL_VARIANTS + REAL_DEPARTURES,
+                    "flc": tuple(v for v in REAL_VARIANTS if v[0] in _SOURCE_ONLY) + REAL_DEPARTURES,
+                    "adrc": tuple(v for v in REAL_VARIANTS if v[0] in _SOURCE_ONLY)
+                    + tuple(v for v in REAL_DEPARTURES if v[0] in _ARM)}
+REAL_CALM = "still-air-real"  # the calm-air target's scenario
+
+
+def _real_variant(case: str, kind: str, updates: dict):
+    """A realistic scenario flown with the controller's tuned set and the variant's gain updates."""
+    from aardock.io.scenario import load_scenario
+
+    tuned = load_scenario(REAL_TUNED.format(kind)).model_dump(exclude_unset=True)["controller"]
+    base = load_scenario(case).with_updates(controller=tuned)
+    if updates.get("drogue_rate") == OTHER_SOURCE:
+        updates = dict(updates, drogue_rate=next(x for x in SOURCES if x != base.controller.gains.drogue_rate))
+    return base.with_updates(controller={"gains": updates}) if updates else base
 
 
 def _job(args):
@@ -81,14 +98,11 @@ def _job(args):
     from aardock.io.scenario import load_scenario
     from aardock.sim import simulate
 
-    base = load_scenario(case)
     if case in REAL_CASES:
-        tuned = load_scenario(REAL_TUNED.format(kind)).model_dump(exclude_unset=True)["controller"]
-        base = base.with_updates(controller=tuned)
-    if updates.get("drogue_rate") == OTHER_SOURCE:
-        updates = dict(updates, drogue_rate=next(x for x in SOURCES if x != base.controller.gains.drogue_rate))
-    if updates:
-        base = base.with_updates(controller={"gains": updates})
+        base = _real_variant(case, kind, updates)
+    else:
+        base = load_scenario(case)
+        base = base.with_updates(controller={"gains": updates}) if updates else base
     out, act = [], []
     window = base.timing.duration_s - base.timing.metrics_start_s
     for i in range(seeds):
@@ -104,15 +118,18 @@ def _job(args):
 
 def _calm_job(args):
     """One calm-air run (turbulence off; wake and bow wave on) of each case: R_max [m] and aileron
-    peak to peak [deg] over the metrics window, the controller's own activity."""
+    peak to peak [deg] over the metrics window, the controller's own activity; REAL_CALM: the
+    realistic one, with the tuned set."""
     case, kind, label, updates = args
     from aardock.io.results import metrics_of
     from aardock.io.scenario import load_scenario
     from aardock.sim import simulate
 
-    base = load_scenario(case).with_updates(flows={"turbulence": "none"})
-    if updates:
-        base = base.with_updates(controller={"gains": updates})
+    if case == REAL_CALM:
+        base = _real_variant(case, kind, updates)
+    else:
+        base = load_scenario(case).with_updates(flows={"turbulence": "none"})
+        base = base.with_updates(controller={"gains": updates}) if updates else base
     m = metrics_of(simulate(base, kind, log=False))
     r = float(m["R_max_m"]) if not m["diverged"] else math.inf
     return case, kind, label, (r, float(m["aileron_pp_deg"]) if not m["diverged"] else math.inf)
@@ -143,6 +160,8 @@ def main():
     jobs += [(c, k, lab, upd, a.seeds) for k, variants in REAL_CONTROLLERS.items() for c in REAL_CASES
              for lab, upd in variants]
     calm_jobs = [(CALM_CASE, k, lab, upd) for k in CONTROLLERS for lab, _, upd in DEPARTURES]
+    real_calm_jobs = [(REAL_CALM, k, lab, upd) for k, variants in REAL_CONTROLLERS.items() for lab, upd in variants]
+    calm_jobs += real_calm_jobs
     cache = Path(__file__).resolve().parents[1] / "build" / "ablations" / f"results-{a.seeds}.pkl"
     if a.render_only or a.refresh_realistic:
         if not cache.is_file():
@@ -157,12 +176,15 @@ def main():
                              "--refresh-realistic or without --render-only")
         if a.render_only and real_keys - set(act):
             raise SystemExit(f"{cache} was written before the surface-rate column; run with --refresh-realistic")
-        calm = {key: v for key, v in calm.items() if key[0] == CALM_CASE}
+        calm = {key: v for key, v in calm.items() if key[0] in (CALM_CASE, REAL_CALM)}
+        if a.render_only and {j[:3] for j in real_calm_jobs} - set(calm):
+            raise SystemExit(f"{cache} was written before the realistic calm-air column; run with --refresh-realistic")
         if a.refresh_realistic:  # the realistic rows only (after re-tuning or a filter change)
             real = [j for j in jobs if j[0] in REAL_CASES]
             with process_pool(a.workers) as ex:
                 for c, k, lab, r, u in ex.map(_job, real):
                     res[(c, k, lab)], act[(c, k, lab)] = r, u
+                calm.update({(c, k, lab): r for c, k, lab, r in ex.map(_calm_job, real_calm_jobs)})
             cache.write_bytes(pickle.dumps((res, calm, act)))
     else:
         res, act = {}, {}
@@ -241,7 +263,8 @@ def main():
     from aardock.io.scenario import load_scenario
 
     source = {k: load_scenario(REAL_TUNED.format(k)).controller.gains.drogue_rate for k in REAL_CONTROLLERS}
-    lines += ["", "## Realistic world: the command filter and the drogue command on the tuned sets", "",
+    lines += ["", "## Realistic world: the departures, the command filter and the drogue command on the tuned sets",
+              "",
               f"Each controller's `{REAL_TUNED.format('<controller>')}` controller section flown in each "
               "realistic scenario (as in docs/REPRODUCTION.md section 9), same seeds: as tuned, and with "
               "the other source of the drogue command's position and rate than the tuning chose "
@@ -251,13 +274,18 @@ def main():
               "`command_filter` on (magnitude- and rate-limited surface commands with Farrell's "
               "compensating signals) and with the drogue command's rate fed forward in full in eq 14 "
               "(`drogue_rate_weight = 1`, the paper; the tuned weight is in the tuned file). "
+              "BHOSM and FLC also with each earlier departure reverted as in the paper's-world tables above "
+              "(ADRC, which shares only the eq-12 arm with them, with the arm's two rows), on the tuned gains "
+              "and without retuning (a departure the tuning was fitted to can look better than it is). "
+              "'calm p-p': the aileron's peak to peak over the metrics window of one `" + REAL_CALM + "` run "
+              "with the variant (the calm-air target asked of BHOSM: 0.5 deg). "
               "'surface rate': the mean over the runs of the aileron's and elevator's total variation "
               "over the metrics window per second, the tuning objective's activity term (docs: "
               "aardock.tuning, step 4); the paired test is on R_max only, the tuning also weighs this, "
               "success and, in the realistic world, the calm-air aileron.", "",
               "| variant | controller | case | success | median R_max (m) | diverged | surface rate (rad/s) "
-              "| worse / better than tuned | p |",
-              "|---|---|---|---|---|---|---|---|---|"]
+              "| worse / better than tuned | p | calm p-p (deg) |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
     for k, variants in REAL_CONTROLLERS.items():
         for c in REAL_CASES:
             ref = res[(c, k, REAL_VARIANTS[0][0])]
@@ -270,7 +298,8 @@ def main():
                 lines.append(f"| {lab} | {k} | {c} | {ok}/{len(r)} [{lo:.2f}, {hi:.2f}] | {np.median(r):.3f} | "
                              f"{int(np.sum(~np.isfinite(r)))} | {np.mean(act[(c, k, lab)]):.3f} | "
                              f"{'' if first else f'{worse} / {better}'} | "
-                             f"{'' if first else f'{sign_test_p(worse, better):.2g}'} |")
+                             f"{'' if first else f'{sign_test_p(worse, better):.2g}'} | "
+                             f"{calm[(REAL_CALM, k, lab)][1]:.2f} |")
     how = ("the realistic rows rerun on their own, the rest from the last full run" if a.refresh_realistic
            else "re-rendered from the last run" if a.render_only else "one full run")
     lines += ["", f"{len(jobs) * a.seeds + len(calm_jobs)} runs ({how}); this call took "

@@ -126,7 +126,7 @@ def _diverged(m) -> str:
 
 
 TUNED_ON = {"paper": "case2-moderate", "realistic": "case2-moderate-real"}
-EVAL = {"paper": ["case1-light", "case2-moderate"],
+EVAL = {"paper": ["case1-light", "case2-moderate", "case1-light-mil", "case2-moderate-mil"],
         "realistic": ["case1-light-real", "case2-moderate-real", "case1-light-mil-real", "case2-moderate-mil-real"]}
 COMPARED = ("bhosm", "flc", "lqr", "adrc")
 DOCK_SCENARIOS = ("case1-light-dock", "case2-moderate-dock", "case1-light-dock-real", "case2-moderate-dock-real")

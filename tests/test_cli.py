@@ -382,3 +382,23 @@ def test_compare_reports_progress_and_writes_a_summary_with_units_and_provenance
     assert "--force" in capsys.readouterr().err
     assert main(["compare", str(scn), "--out", str(out), "--duration-s", "4", "--force", "--quiet"]) == 0
     assert "compare case1-light-short:" not in capsys.readouterr().err
+
+
+def test_python_dash_m_aardock_is_the_same_command_line():
+    import os
+    import subprocess
+    import sys
+
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
+    out = subprocess.run([sys.executable, "-m", "aardock", "run", "no-such-scenario"], capture_output=True,
+                         text=True, timeout=120, env=env)
+    assert out.returncode == 2 and "unknown scenario 'no-such-scenario'" in out.stderr
+    assert "Traceback" not in out.stderr and len(out.stderr.strip().splitlines()) == 1
+
+
+def test_a_campaign_summary_without_any_r_max_says_why():
+    from aardock.cli import _rmax_text
+
+    assert _rmax_text({"R_max_median_m": 0.25, "R_max_p95_m": 0.4}) == "R_max median 0.250 m, p95 0.400 m"
+    assert "no run reached the metrics window" in _rmax_text({"R_max_median_m": float("nan"),
+                                                              "R_max_p95_m": float("nan")})

@@ -4,8 +4,9 @@ The same frozen gust field is flown at dt = 0.02 s and 0.01 s (``flows.gust_spac
 the table's spacing, so both steps interpolate the same field). Tolerance, stated before the
 measurement and not widened: the median over runs of |R_max(0.01) - R_max(0.02)| / R_max(0.02)
 at most 10 % (half the 20 % spread of R_max between turbulence seeds of one case). Measured for
-the shipped BHOSM: 0.5-18 %, median about 4 %. (The shipped FLC differs by 35-65 % between
-the two steps in case 2: reported in docs/REPRODUCTION.md, not asserted here.)
+the shipped BHOSM: 0.5-18 %, median about 4 %. (FLC flying the scenarios' own gains, BHOSM's,
+differed by 35-65 % between the two steps in case 2 when it was measured; not asserted here,
+those gains not being FLC's: its tuned set is held to the tolerance below.)
 
 The tuned sets of the paper's world (``case2-moderate-<controller>-tuned``, every controller)
 are held to the same R_max tolerance and, stated with it, to a success count (R_max <= R0 and

@@ -547,8 +547,8 @@ def cmd_campaign(args) -> int:
         for k, s in o["controllers"].items():
             lo, hi = s["wilson95"]
             print(f"  {k}: success {s['successes']}/{s['evaluated']} = {s['success_rate']:.3f} "
-                  f"[{lo:.3f}, {hi:.3f}] (Wilson 95 %), R_max median {s['R_max_median_m']:.3f} m, "
-                  f"p95 {s['R_max_p95_m']:.3f} m, diverged {s['diverged']}, failed {s['failed']}"
+                  f"[{lo:.3f}, {hi:.3f}] (Wilson 95 %), " + _rmax_text(s) + f", diverged {s['diverged']}, "
+                  f"failed {s['failed']}"
                   + (f", not done {s['missing']}" if s["missing"] else ""))
         for r in o.get("logs", []):
             print(f"  full log of {r['controller']} run {r['run_id']} (R_max {r['R_max_m']:.3f} m, metrics "
@@ -992,6 +992,14 @@ def _command_parser(parser: argparse.ArgumentParser, args) -> argparse.ArgumentP
             break
         found = subs[0].choices[name]
     return found
+
+
+def _rmax_text(s: dict) -> str:
+    """A campaign summary's R_max median and p95, or why there is none (every run that was
+    evaluated diverged before it had an R_max over the metrics window)."""
+    if not math.isfinite(s["R_max_median_m"]):
+        return "R_max none (no run reached the metrics window before it diverged)"
+    return f"R_max median {s['R_max_median_m']:.3f} m, p95 {s['R_max_p95_m']:.3f} m"
 
 
 def main(argv=None) -> int:
