@@ -303,6 +303,18 @@ def targets_section(cmp: dict) -> list[str]:
         else:
             verdict = "no difference shown (intervals overlap)"
         L.append(f"- `{sname}`, BHOSM {rate(b)} against {c.upper()} {rate(s)}: {verdict}.")
+    # where a baseline's rudder works far harder than BHOSM's: the activity term leaves the rudder free
+    calm_b = cmp.get(("realistic", "calm", "bhosm"), {})
+    for c in COMPARED:
+        m = cmp.get(("realistic", "calm", c), {})
+        rb, rc = calm_b.get("rms_rudder_rate_dps"), m.get("rms_rudder_rate_dps")
+        if c == "bhosm" or rb is None or rc is None or not rc > 10 * max(rb, 0.1):
+            continue
+        L.append(f"- {c.upper()}'s rudder, which the tuning objective's activity term does not count: in calm air "
+                 f"{m['rudder_pp_deg']:.2f} deg peak to peak at {rc:.1f} deg/s rms (largest "
+                 f"{m['max_rudder_rate_dps']:.0f} deg/s), against BHOSM's {calm_b['rudder_pp_deg']:.2f} deg at "
+                 f"{rb:.1f} deg/s: its results above come with that rudder (`docs/RUDDER-ACTIVITY.md` tunes it "
+                 "with the rudder counted).")
     ref = cmp.get(("paper", "case2-moderate", "bhosm"))
     L += ["", "What limits them is measured elsewhere: `docs/REALISTIC-LIMITS.md` makes each imperfection "
           "of the realistic world ideal in turn under the realistic tuned BHOSM set (docking and the "
@@ -317,8 +329,10 @@ def targets_section(cmp: dict) -> list[str]:
           "pointing (a variant, not shipped); `docs/DROGUE-ACCELERATION.md` measures the drogue "
           "acceleration fed forward with and without the relative navigation's noise and flies the "
           "navigation filter's estimates of it (a variant, not shipped), `docs/CALM-TRADEOFF.md` tunes "
-          "BHOSM with more weight on calm air, and `docs/TUNING-BUDGET.md` tunes BHOSM and LQR with four "
-          "times the budget. Where BHOSM is below LQR (the list above), "
+          "BHOSM with more weight on calm air, `docs/TUNING-BUDGET.md` tunes BHOSM with four "
+          "times the budget, `docs/RUDDER-ACTIVITY.md` tunes LQR and BHOSM with the rudder counted in the "
+          "activity term, and `docs/ABLATIONS.md`'s last table reverts each earlier departure on the "
+          "realistic tuned sets. Where BHOSM is below LQR (the list above), "
           "`docs/LATERAL-TRACKING.md` measures where they differ: LQR's probe follows the drogue sideways sooner and "
           "further, through sideslip as well as bank, where BHOSM's cascade turns only through bank "
           "(beta_k* = 0, the paper's), behind the roll loop; BHOSM tuned with sideslip pointing docks more "

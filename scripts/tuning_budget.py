@@ -1,7 +1,7 @@
 """Is the tuning budget what keeps BHOSM from its case-2 targets? (issue 10)
 
     PYTHONPATH=src python scripts/tuning_budget.py [--factor 4] [--eval-runs 200] [--workers 2] \\
-        [--only paper,realistic,realistic-lqr] [--write] [--retune]
+        [--only paper,realistic[,realistic-lqr]] [--write] [--retune]
 
 The fair protocol (aardock.tuning: Optuna CMA-ES, sampler seed 0) is run with --factor times the
 budget of the study it extends, and the best training trial after each checkpoint (the protocol's
@@ -13,7 +13,8 @@ budget, twice it, ..., the whole) is flown on held-out runs:
 - **realistic**: BHOSM in `case2-moderate-real` alone by docs/LIMITS-RETUNED.md's protocol (120
   trials, training runs 0..39 of seed 1000, no calm-air term, no validation: the tuning that asks
   what limits docking in case 2);
-- **realistic-lqr**: LQR, the baseline that leads the realistic world, by the same protocol.
+- **realistic-lqr** (only when asked for): LQR, the baseline that leads the realistic world, by
+  the same protocol.
 
 CMA-ES does not know its budget (Optuna's sampler draws the same trials whatever n_trials is), so
 the best of a long search's first n trials is the n-trial search's result. Held-out: runs
@@ -68,7 +69,8 @@ def main():
     ap.add_argument("--factor", type=int, default=4, help="the long search's budget over the protocol's")
     ap.add_argument("--eval-runs", type=int, default=200)
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--only", default=",".join(s[0] for s in STUDIES))
+    # LQR's row is a choice (about 20 min more): the question is BHOSM's
+    ap.add_argument("--only", default="paper,realistic")
     ap.add_argument("--scale", type=int, default=1,
                     help="divide each protocol's budget and training runs by this (a smoke test; not a result)")
     ap.add_argument("--write", action="store_true")
