@@ -26,6 +26,8 @@ from _docs import emit  # scripts/_docs.py (the script's folder is on sys.path)
 
 from aardock.parallel import process_pool
 
+CALM_TARGET_DEG = 0.5  # the calm-air aileron peak to peak asked of BHOSM over 30-100 s
+
 SEED0 = 6000
 CASES = ("case1-light-real", "case2-moderate-real")
 TUNED = "case2-moderate-real-bhosm-tuned"
@@ -263,6 +265,8 @@ def _demand(case: str) -> dict:
 
 def main():
     from aardock.campaign import wilson_interval
+    from aardock.io.scenario import load_scenario
+    from aardock.receiver.atmosphere import G0
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--seeds", type=int, default=100)
@@ -314,6 +318,13 @@ def main():
             cells.append(f"{ok}/{len(r)} [{lo:.2f}, {hi:.2f}] | {np.median(r):.3f} | {np.median(pp):.1f}")
         cells += [f"{v:.2f}" for v in calm[lab]]
         lines.append(f"| {lab} | " + " | ".join(cells) + " |")
+    ideal = calm.get("ideal sensors (all)")
+    if ideal is not None:
+        lines += ["", f"Calm air with every sensor ideal: {ideal[0]:.2f} deg over 30-100 s, {ideal[1]:.2f} over "
+                  f"60-100 s. The difference is the move onto the drogue when tracking starts at 30 s, so the "
+                  f"transient alone is {'above' if ideal[0] > CALM_TARGET_DEG else 'within'} the "
+                  f"{CALM_TARGET_DEG} deg asked over 30-100 s; with the cited sensors the 60-100 s figure "
+                  f"({calm[VARIANTS[0][0]][1]:.2f} deg) is what the sensors' noise adds without it."]
     lines += ["", "## What the drogue demands (one run per case, seed "
               f"{SEED0}, full log)", "",
               "95th percentile over the metrics window of |acceleration| (m/s^2), from the log's "
@@ -323,10 +334,19 @@ def main():
               "relative navigation reports the drogue 60 ms late at 25 Hz.", "",
               "| case | drogue lateral | receiver lateral | drogue vertical | receiver vertical |",
               "|---|---|---|---|---|"]
-    for c in CASES:
-        d = _demand(c)
+    demand = {c: _demand(c) for c in CASES}
+    for c, d in demand.items():
         lines.append(f"| {c} | {d['drogue_lateral']:.2f} | {d['receiver_lateral']:.2f} | "
                      f"{d['drogue_vertical']:.2f} | {d['receiver_vertical']:.2f} |")
+    mu_max = load_scenario(TUNED).controller.gains.mu_max_deg
+    top = max(d["drogue_lateral"] for d in demand.values())
+    reach = G0 * math.tan(math.radians(mu_max))
+    lines += ["", f"What the receiver could do sideways: its bank command limit (the tuned set's mu_max = "
+              f"{mu_max:g} deg) allows g tan(mu_max) = {reach:.1f} m/s^2, {reach / top:.0f} times the drogue's "
+              f"largest demand above ({top:.2f} m/s^2). The receiver's lateral acceleration falls short of the "
+              "drogue's not for want of bank authority; what it is short of is how soon the bank comes, behind the "
+              "roll loop, the servos and the delays (docs/LATERAL-TRACKING.md measures how far and how late each "
+              "controller's probe follows the drogue sideways)."]
     lines += ["", "## The calm-air noise floor: INS velocity noise through the course observer", "",
               f"One `{CALM}` run per row with every sensor ideal except the INS velocity's white noise "
               "sigma_v per axis (no bias, walk or latency, every step; the cited sensor: 0.01 m/s), the velocity "
