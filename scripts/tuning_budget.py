@@ -143,6 +143,13 @@ def main():
         lines.append(f"| {world} | {controller.upper()} | {protocol} | {n}{x} | {best + 1} | {J:.4f} | "
                      f"{h['ok']}/{h['n']} [{lo:.3f}, {hi:.3f}] | {h['median']:.3f} | "
                      f"{h['p95'] if math.isfinite(h['p95']) else math.inf:.3f} | {h['diverged']} |")
+    for _key, world, controller, name, *_ in STUDIES:
+        mine = [r for r in rows if r[0] == world and r[1] == controller]
+        if mine:
+            rates = [h["ok"] / h["n"] for *_, h, _ in mine]
+            lines.append("")
+            lines.append(f"{world} {controller.upper()} in `{name}`: held-out success {min(rates):.1%} to "
+                         f"{max(rates):.1%} over the checkpoints, from {mine[0][3]} to {mine[-1][3]} trials.")
     lines += ["", *notes, "", "The gains of each checkpoint's best trial:", ""]
     for world, controller, _, n, _, best, _, _, params in rows:
         lines.append(f"- {world} {controller.upper()}, {n} trials (trial {best + 1}): {gains_text(params)}")
