@@ -402,3 +402,14 @@ def test_a_campaign_summary_without_any_r_max_says_why():
     assert _rmax_text({"R_max_median_m": 0.25, "R_max_p95_m": 0.4}) == "R_max median 0.250 m, p95 0.400 m"
     assert "no run reached the metrics window" in _rmax_text({"R_max_median_m": float("nan"),
                                                               "R_max_p95_m": float("nan")})
+
+
+def test_a_realistic_base_scenario_says_its_gains_are_not_tuned_there(tmp_path, capsys):
+    from aardock.cli import _untuned_note
+
+    _untuned_note("case1-light-real", ["bhosm", "lqr"])
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "case2-moderate-real-bhosm-tuned, case2-moderate-real-lqr-tuned" in err
+    _untuned_note("case2-moderate-real-lqr-tuned", ["lqr"])
+    _untuned_note("case1-light", ["bhosm"])
+    assert capsys.readouterr().err == ""

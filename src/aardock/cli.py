@@ -294,6 +294,20 @@ def _prepare_out(out, scn=None, label=None):
     return output_dir(out, "--out")
 
 
+# the realistic world's shipped base scenarios: their own gains are the paper world's, untuned there
+_REALISTIC_BASES = ("case1-light-real", "case2-moderate-real", "case1-light-mil-real", "case2-moderate-mil-real",
+                    "still-air-real")
+
+
+def _untuned_note(scenario, kinds) -> None:
+    """On stderr: a shipped realistic base scenario flies its own gains, which were not tuned for
+    that world (each controller's tuned set is case2-moderate-real-<controller>-tuned)."""
+    if str(scenario) in _REALISTIC_BASES:
+        names = ", ".join(f"case2-moderate-real-{k}-tuned" for k in kinds)
+        print(f"note: {scenario} flies the scenario's own gains, not tuned for the realistic world; the tuned "
+              f"sets are {names} (fly one in another scenario with controller_from, see README)", file=sys.stderr)
+
+
 def cmd_run(args) -> int:
     _check_out(args.out)
     scn, ds = _scenario(args)
@@ -303,6 +317,7 @@ def cmd_run(args) -> int:
         kind = ds.attrs["controller"]  # the controller the stored run used
     else:
         kind = scn.controller.kind
+    _untuned_note(args.scenario, [kind])
     from .io.paths import refuse_existing
     from .io.results import result_path
 
@@ -534,6 +549,7 @@ def cmd_campaign(args) -> int:
         raise ValueError("--logs-of-worst ranks runs by R_max (--mode track); with --mode dock rerun a run with "
                          "aardock dock instead")
     _check_flight_of([args.scenario])
+    _untuned_note(args.scenario, kinds)
     out = run_campaign(args.scenario, args.runs, kinds, args.workers, args.scheduler,
                        args.dispersions, args.out, args.seed, batch=args.batch, progress=not args.quiet,
                        scheduler_timeout_s=args.scheduler_timeout_s, force=args.force,
