@@ -299,13 +299,15 @@ _REALISTIC_BASES = ("case1-light-real", "case2-moderate-real", "case1-light-mil-
                     "still-air-real")
 
 
-def _untuned_note(scenario, kinds) -> None:
-    """On stderr: a shipped realistic base scenario flies its own gains, which were not tuned for
-    that world (each controller's tuned set is case2-moderate-real-<controller>-tuned)."""
+def _untuned_note(scenario, kinds, stream=None) -> None:
+    """On stderr (or ``stream``), once the input has been checked: a shipped realistic base
+    scenario flies its own gains, which were not tuned for that world (each controller's tuned set
+    is case2-moderate-real-<controller>-tuned)."""
     if str(scenario) in _REALISTIC_BASES:
         names = ", ".join(f"case2-moderate-real-{k}-tuned" for k in kinds)
         print(f"note: {scenario} flies the scenario's own gains, not tuned for the realistic world; the tuned "
-              f"sets are {names} (fly one in another scenario with controller_from, see README)", file=sys.stderr)
+              f"sets are {names} (fly one in another scenario with controller_from, see README)",
+              file=stream or sys.stderr)
 
 
 def cmd_run(args) -> int:
@@ -317,12 +319,12 @@ def cmd_run(args) -> int:
         kind = ds.attrs["controller"]  # the controller the stored run used
     else:
         kind = scn.controller.kind
-    _untuned_note(args.scenario, [kind])
     from .io.paths import refuse_existing
     from .io.results import result_path
 
     out = _prepare_out(args.out, scn, args.scenario)
     refuse_existing([result_path(out, scn.name, kind, scn.flows.seed)], args.force)
+    _untuned_note(args.scenario, [kind])
     _, m = _run_one(scn, kind, out, args.force)
     if ds is not None:
         m["rerun_of"] = str(args.scenario)
@@ -549,7 +551,6 @@ def cmd_campaign(args) -> int:
         raise ValueError("--logs-of-worst ranks runs by R_max (--mode track); with --mode dock rerun a run with "
                          "aardock dock instead")
     _check_flight_of([args.scenario])
-    _untuned_note(args.scenario, kinds)
     out = run_campaign(args.scenario, args.runs, kinds, args.workers, args.scheduler,
                        args.dispersions, args.out, args.seed, batch=args.batch, progress=not args.quiet,
                        scheduler_timeout_s=args.scheduler_timeout_s, force=args.force,
@@ -571,6 +572,7 @@ def cmd_campaign(args) -> int:
                   f"identical to the table): {r['path']}")
         if o["table_holds_more"]:
             print(f"  the table holds more than these runs: {o['table_holds_more']} (not in this summary)")
+        _untuned_note(args.scenario, list(o["controllers"]), sys.stdout)
 
     if args.logs_of_worst:
         from .campaign import rerun_with_logs
@@ -607,6 +609,7 @@ def _campaign_dock_done(out, args) -> int:
                   f"{s['failed']}" + (f", not done {s['missing']}" if s["missing"] else ""))
         if o["table_holds_more"]:
             print(f"  the table holds more than these runs: {o['table_holds_more']} (not in this summary)")
+        _untuned_note(args.scenario, list(o["controllers"]), sys.stdout)
 
     return _campaign_exit(out, args, human)
 
