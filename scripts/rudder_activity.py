@@ -19,7 +19,9 @@ rudder too (``tune(activity=ACTIVITY_SURFACES)``). Each stage is kept under buil
 and reused while its key and start are the same (--retune: tune again). Beside it the shipped set.
 Held-out: runs 0..m-1 of campaign seed 2027 per case (disjoint from training, validation and
 docs/REPRODUCTION.md's seed 2026, checked). Calm air: `still-air-real`'s own run over the metrics
-window. Every row is the realistic world. --write puts the tables into docs/RUDDER-ACTIVITY.md
+window. A second table flies the shipped LQR set in calm air with each sensor made ideal in turn,
+to find what drives its rudder. Every row of the first table is the realistic world; the second
+table's rows but its first make a part ideal. --write puts the tables into docs/RUDDER-ACTIVITY.md
 (generated).
 """
 
@@ -52,6 +54,24 @@ def calm_figures(scn, controller: str) -> dict:
 
     m = metrics_of(simulate(scn, controller, log=False))
     return {k: math.inf if m["diverged"] or m.get(k) is None else float(m[k]) for k in CALM_FIELDS}
+
+
+def drive_variants() -> list[tuple[str, dict]]:
+    """(label, scenario updates): the cited world, every sensor ideal, each sensor ideal alone,
+    ideal actuators."""
+    from realistic_limits import IDEAL_SENSOR  # the ideal sensor of that document's rows
+
+    out = [("the sensors as cited", {}), ("every sensor ideal", {"sensors": {"model": "ideal"}})]
+    for name in ("relative_navigation", "ins_velocity", "ins_position", "attitude", "imu_rates", "air_data",
+                 "imu_accel"):
+        ideal = dict(IDEAL_SENSOR)
+        if name == "relative_navigation":
+            ideal["noise_per_m"] = 0.0
+        if name == "attitude":
+            ideal.pop("lag_s", None)
+        out.append((f"ideal {name.replace('_', ' ')}", {"sensors": {name: ideal}}))
+    out.append(("ideal actuators (sensors as cited)", {"actuators": {"model": "ideal"}}))
+    return out
 
 
 def main():
@@ -122,6 +142,20 @@ def main():
         lines.append(f"| {c.upper()} | {label} | " + " | ".join(cell(cells[k]) for k in CASES) + " | "
                      + " | ".join(f"{calm[k]:.2f}" if k.endswith("pp_deg") else f"{calm[k]:.1f}"
                                   for k in CALM_FIELDS) + " |")
+    lines += ["", "## What drives the shipped LQR set's rudder in calm air", "",
+              f"The shipped LQR set in `{CALM}`'s own run with the cited sensors, with every sensor ideal, and "
+              "with one sensor made ideal at a time (as docs/REALISTIC-LIMITS.md makes them ideal: no noise, bias, "
+              "walk, lag or latency, every step; the relative navigation also without its range-proportional "
+              "noise), and with ideal actuators (no servo lag or rate limit). A sensor whose ideal row quiets "
+              "the rudder is the one whose noise drives it.", "",
+              "| variant | calm rudder p-p (deg) | calm rms rudder rate (deg/s) | calm max rudder rate (deg/s) | "
+              "calm aileron p-p (deg) | calm elevator p-p (deg) |", "|---|---|---|---|---|---|"]
+    lqr = load_scenario(f"{SCENARIO}-lqr-tuned").model_dump(exclude_unset=True)["controller"]
+    calm_lqr = load_scenario(CALM).with_updates(controller=lqr)
+    for label, upd in drive_variants():
+        f = calm_figures(calm_lqr.with_updates(**upd) if upd else calm_lqr, "lqr")
+        lines.append(f"| {label} | {f['rudder_pp_deg']:.2f} | {f['rms_rudder_rate_dps']:.1f} | "
+                     f"{f['max_rudder_rate_dps']:.1f} | {f['aileron_pp_deg']:.2f} | {f['elevator_pp_deg']:.2f} |")
     lines += ["", "The tuned sets (training J with the rudder counted, calm-air figure of the chosen trial):", ""]
     for c, _label, _, _, r in rows:
         if r is not None:
