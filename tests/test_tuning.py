@@ -546,9 +546,11 @@ def test_tuning_with_validation_ships_the_chosen_trial_and_says_so(tmp_path, mon
     real = tuning._trial_value
     seeds = []
 
-    def disagreeing(pool, base, controller, params, training, seed, runs, workers, calm=None):
+    def disagreeing(pool, base, controller, params, training, seed, runs, workers, calm=None,
+                    activity=tuning.ACTIVITY):
         seeds.append((seed, runs))
-        v = real(pool, base, controller, params, training, seed if seed == 1000 else 1000, runs, workers, calm)
+        v = real(pool, base, controller, params, training, seed if seed == 1000 else 1000, runs, workers, calm,
+                 activity)
         return v if seed == 1000 else dict(v, J=-v["J"])
 
     monkeypatch.setattr(tuning, "_trial_value", disagreeing)
