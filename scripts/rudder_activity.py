@@ -57,21 +57,17 @@ def calm_figures(scn, controller: str) -> dict:
 
 
 def drive_variants() -> list[tuple[str, dict]]:
-    """(label, scenario updates): the cited world, every sensor ideal, each sensor ideal alone,
-    ideal actuators."""
-    from realistic_limits import IDEAL_SENSOR  # the ideal sensor of that document's rows
+    """(label, scenario updates): the cited world, then docs/REALISTIC-LIMITS.md's own rows that
+    make every sensor, one sensor or the actuators ideal, and the accelerometers ideal (which that
+    document does not make ideal alone)."""
+    from realistic_limits import IDEAL_SENSOR, VARIANTS  # the same ideal parts as that document's rows
 
-    out = [("the sensors as cited", {}), ("every sensor ideal", {"sensors": {"model": "ideal"}})]
-    for name in ("relative_navigation", "ins_velocity", "ins_position", "attitude", "imu_rates", "air_data",
-                 "imu_accel"):
-        ideal = dict(IDEAL_SENSOR)
-        if name == "relative_navigation":
-            ideal["noise_per_m"] = 0.0
-        if name == "attitude":
-            ideal.pop("lag_s", None)
-        out.append((f"ideal {name.replace('_', ' ')}", {"sensors": {name: ideal}}))
-    out.append(("ideal actuators (sensors as cited)", {"actuators": {"model": "ideal"}}))
-    return out
+    rows = dict(VARIANTS)
+    labels = ("ideal sensors (all)", "ideal relative navigation", "ideal INS velocity", "ideal INS position",
+              "ideal attitude", "ideal IMU rates", "ideal air data")
+    return ([("the sensors as cited", {})] + [(label, rows[label]) for label in labels]
+            + [("ideal IMU accelerometers", {"sensors": {"imu_accel": IDEAL_SENSOR}}),
+               ("ideal actuators (no servo lag or rate limit)", rows["ideal actuators (no servo lag or rate limit)"])])
 
 
 def main():
