@@ -27,10 +27,11 @@ def test_every_shipped_controller_declares_its_free_gains():
     # stays fixed (a budget choice, measured: aardock.tuning's docstring)
     observers = {"Gamma_vk", "Gamma1", "Gamma4"}
     assert {f for _, f in free_gains(scn, "flc")} == (
-        {"H1", "H2", "H3", "H4", "H_vk", "ref_order", "drogue_rate_weight"} | observers)
+        {"H1", "H2", "H3", "H4", "H_vk", "ref_order", "drogue_rate_weight", "probe_arm_tau_s"} | observers)
     # BHOSM's rate law is super-twisting, with no linear gain: H4 is not one of its gains
     assert {f for _, f in free_gains(scn, "bhosm")} == (
-        {"H1", "H2", "H3", "H_vk", "ref_order", "st_L", "st_boundary_radps", "drogue_rate_weight"} | observers)
+        {"H1", "H2", "H3", "H_vk", "ref_order", "st_L", "st_boundary_radps", "drogue_rate_weight",
+         "probe_arm_tau_s"} | observers)
     assert ("gains", "st_boundary_radps") in free_gains(scn, "bhosm")
     # an integer (structural) field is searched over its whole validated range, and so is a
     # weight bounded to [0, 1]
@@ -41,6 +42,10 @@ def test_every_shipped_controller_declares_its_free_gains():
     # ADRC flies the cascade's drogue feedforward as well, so its order is one of its gains
     assert ("gains", "ref_order") in free_gains(scn, "adrc")
     assert not any(f == "drogue_rate_weight" for _, f in free_gains(scn, "lqr"))
+    # eq 12's probe-arm low-pass is each cascade controller's to choose, on a log range around 2 s
+    assert ("gains", "probe_arm_tau_s") in free_gains(scn, "adrc")
+    assert not any(f == "probe_arm_tau_s" for _, f in free_gains(scn, "lqr"))
+    assert _bounds(scn, "gains", "probe_arm_tau_s") == (2.0, 0.5, 8.0)
 
 
 def _moved_runs_change(scn, controller, section, field, values, base):
@@ -130,19 +135,20 @@ def test_objective_matches_its_definition():
 
 
 def test_the_activity_term_counts_the_surfaces_it_is_given():
-    """The protocol's activity term is the aileron and the elevator; a study that adds the rudder
-    adds 0.1 of its mean total variation per second, and nothing else moves."""
+    """The protocol's activity term is the aileron, the elevator and the rudder; a study that
+    leaves the rudder out (the earlier objective) drops 0.1 of its mean total variation per
+    second, and nothing else moves."""
     rows = [dict(diverged=False, status="completed", time_outside_R0_s=0.0, R_max_m=0.1,
                  tv_aileron=7.0, tv_elevator=7.0, tv_rudder=35.0),
             dict(diverged=False, status="completed", time_outside_R0_s=0.0, R_max_m=0.2,
                  tv_aileron=0.0, tv_elevator=0.0, tv_rudder=105.0)]
-    plain = objective_value(rows, window_s=70.0, duration_s=100.0)
-    assert plain == objective_value(rows, window_s=70.0, duration_s=100.0, activity=("aileron", "elevator"))
-    all3 = objective_value(rows, window_s=70.0, duration_s=100.0, activity=("aileron", "elevator", "rudder"))
+    all3 = objective_value(rows, window_s=70.0, duration_s=100.0)
+    assert all3 == objective_value(rows, window_s=70.0, duration_s=100.0, activity=("aileron", "elevator", "rudder"))
+    two = objective_value(rows, window_s=70.0, duration_s=100.0, activity=("aileron", "elevator"))
     rudder_rate = (35 / 70 + 105 / 70) / 2
-    assert all3["J"] - plain["J"] == pytest.approx(0.1 * rudder_rate)
-    assert all3["mean_surface_rate_radps"] - plain["mean_surface_rate_radps"] == pytest.approx(rudder_rate)
-    assert all3["success_rate"] == plain["success_rate"] == 1.0
+    assert all3["J"] - two["J"] == pytest.approx(0.1 * rudder_rate)
+    assert all3["mean_surface_rate_radps"] - two["mean_surface_rate_radps"] == pytest.approx(rudder_rate)
+    assert all3["success_rate"] == two["success_rate"] == 1.0
 
 
 @pytest.mark.parametrize("activity", [(), ("aileron", "flap"), ("rudder", "rudder"), "rudder"])
@@ -152,11 +158,13 @@ def test_the_activity_surfaces_are_checked_before_any_run(activity):
         tune(load_scenario("case1-light-real"), "flc", budget=1, progress=False, activity=activity)
 
 
-def test_a_tuning_that_counts_the_rudder_says_so_in_its_header(tmp_path):
-    a = tune(_short(), "flc", budget=2, train_runs=1, workers=1, progress=False, out=tmp_path / "a.toml",
-             activity=("aileron", "elevator", "rudder"))
-    assert "mean surface rate (rad/s; aileron + elevator + rudder)" in (tmp_path / "a.toml").read_text()
-    assert a["activity"] == ["aileron", "elevator", "rudder"]
+@pytest.mark.parametrize("activity", [None, ("aileron", "elevator")])
+def test_a_tunings_header_names_the_surfaces_it_counted(tmp_path, activity):
+    kw = {} if activity is None else {"activity": activity}
+    a = tune(_short(), "flc", budget=2, train_runs=1, workers=1, progress=False, out=tmp_path / "a.toml", **kw)
+    names = activity or ("aileron", "elevator", "rudder")
+    assert f"mean surface rate (rad/s; {' + '.join(names)})" in (tmp_path / "a.toml").read_text()
+    assert a["activity"] == list(names)
 
 
 def test_tuning_is_reproducible_and_writes_an_inheriting_scenario(tmp_path):
@@ -315,30 +323,43 @@ def test_also_train_on_must_share_the_timing():
         tune(load_scenario("case1-light"), "flc", budget=1, progress=False, also_train_on=_short())
 
 
-def test_the_calm_term_adds_the_calm_runs_aileron_peak_to_peak():
-    """J with calm-air runs is J without them plus 0.025 per 0.5 deg of their mean aileron peak to
-    peak; a calm run that diverged, failed or has no finite figure counts the whole travel."""
+def test_the_calm_term_adds_the_calm_runs_peak_to_peak_of_each_surface():
+    """J with calm-air runs is J without them plus 0.025 per 0.5 deg of their mean peak to peak,
+    summed over the counted surfaces; a calm run that diverged, failed or has no finite figure
+    counts each surface's whole travel."""
     row = dict(diverged=False, status="completed", time_outside_R0_s=0.0, R_max_m=0.1, tv_aileron=0.0,
-               tv_elevator=0.0)
+               tv_elevator=0.0, tv_rudder=0.0)
     plain = objective_value([row], window_s=70.0, duration_s=100.0)
-    calm = [dict(diverged=False, status="completed", aileron_pp_deg=2.0),
-            dict(diverged=True, status="diverged", aileron_pp_deg=1.0),
-            dict(diverged=False, status="failed", aileron_pp_deg=math.nan),
-            dict(diverged=False, status="completed", aileron_pp_deg=math.inf)]
-    travel = math.radians(40.0)
-    v = objective_value([row], window_s=70.0, duration_s=100.0, calm_rows=calm, aileron_travel_rad=travel)
-    pp = math.radians((2.0 + 40.0 + 40.0 + 40.0) / 4)
-    assert v["calm_aileron_pp_rad"] == pytest.approx(pp)
-    assert v["J"] - plain["J"] == pytest.approx(0.025 * pp / math.radians(0.5))
-    assert "calm_aileron_pp_rad" not in plain
-    one = objective_value([row], window_s=70.0, duration_s=100.0, calm_rows=calm[:1], aileron_travel_rad=travel)
-    assert one["J"] - plain["J"] == pytest.approx(0.025 * 4.0)  # 2 deg = four targets of 0.5 deg
-    heavy = objective_value([row], window_s=70.0, duration_s=100.0, calm_rows=calm[:1], aileron_travel_rad=travel,
+    calm = [dict(diverged=False, status="completed", aileron_pp_deg=2.0, elevator_pp_deg=0.5, rudder_pp_deg=6.0),
+            dict(diverged=True, status="diverged", aileron_pp_deg=1.0, elevator_pp_deg=1.0, rudder_pp_deg=1.0),
+            dict(diverged=False, status="failed", aileron_pp_deg=math.nan, elevator_pp_deg=math.nan,
+                 rudder_pp_deg=math.nan),
+            dict(diverged=False, status="completed", aileron_pp_deg=math.inf, elevator_pp_deg=0.5,
+                 rudder_pp_deg=6.0)]
+    travel = {"aileron": math.radians(40.0), "elevator": math.radians(50.0), "rudder": math.radians(60.0)}
+    v = objective_value([row], window_s=70.0, duration_s=100.0, calm_rows=calm, travel_rad=travel)
+    each = {"aileron": (2.0 + 40.0 + 40.0 + 40.0) / 4, "elevator": (0.5 + 50.0 + 50.0 + 0.5) / 4,
+            "rudder": (6.0 + 60.0 + 60.0 + 6.0) / 4}
+    for name, pp in each.items():
+        assert v[f"calm_{name}_pp_rad"] == pytest.approx(math.radians(pp)), name
+    total = math.radians(sum(each.values()))
+    assert v["calm_pp_rad"] == pytest.approx(total)
+    assert v["J"] - plain["J"] == pytest.approx(0.025 * total / math.radians(0.5))
+    assert "calm_pp_rad" not in plain
+    one = objective_value([row], window_s=70.0, duration_s=100.0, calm_rows=calm[:1], travel_rad=travel)
+    assert one["J"] - plain["J"] == pytest.approx(0.025 * 17.0)  # 8.5 deg = 17 targets of 0.5 deg
+    ail = objective_value([row], window_s=70.0, duration_s=100.0, calm_rows=calm[:1], travel_rad=travel,
+                          activity=("aileron",))
+    assert ail["J"] - objective_value([row], window_s=70.0, duration_s=100.0, activity=("aileron",))["J"] == \
+        pytest.approx(0.025 * 4.0)  # the aileron alone: 2 deg = four targets
+    assert "calm_rudder_pp_rad" not in ail
+    heavy = objective_value([row], window_s=70.0, duration_s=100.0, calm_rows=calm[:1], travel_rad=travel,
                             calm_weight=1.0)  # a study's weight (scripts/calm_tradeoff.py)
-    assert heavy["J"] - plain["J"] == pytest.approx(1.0 * 4.0)
+    assert heavy["J"] - plain["J"] == pytest.approx(1.0 * 17.0)
     with pytest.raises(ValueError, match="no calm-air runs"):
         objective_value([row], window_s=70.0, calm_rows=[])
-    with pytest.raises(ValueError, match="need the aileron's travel"):
+    with pytest.raises(ValueError, match=r"need each counted surface's travel \(travel_rad: aileron, elevator, "
+                       r"rudder\)"):
         objective_value([row], window_s=70.0, calm_rows=calm)
 
 
@@ -347,7 +368,7 @@ def test_tuning_with_a_calm_scenario_flies_its_runs_in_every_trial(tmp_path):
     0..calm_runs-1 flown with the trial's gains, recomputed here with the campaign's batch runner;
     the file's header states the term."""
     from aardock.campaign import Dispersions, run_batch, settled_hose
-    from aardock.tuning import _updates, aileron_travel_rad
+    from aardock.tuning import _updates, surface_travel_rad
 
     # the realistic world: its sensor noise differs from run to run and seed to seed, so a wrong
     # run index or seed of the calm runs changes J
@@ -365,20 +386,21 @@ def test_tuning_with_a_calm_scenario_flies_its_runs_in_every_trial(tmp_path):
         calm_rows = run_batch(sc.model_dump_json(), d, seed, [(0, "flc"), (1, "flc")], settled_hose(sc))
         assert calm_rows[0]["aileron_pp_deg"] != calm_rows[1]["aileron_pp_deg"]
         return objective_value(rows, window, duration_s=a.timing.duration_s, calm_rows=calm_rows,
-                               aileron_travel_rad=aileron_travel_rad(calm))
+                               travel_rad=surface_travel_rad(calm))
 
     for trial in (0, 1):
         v = value(trial, 1000)
         assert r["trials"][trial] == pytest.approx(v["J"], rel=1e-12), trial
-        assert v["calm_aileron_pp_rad"] > 0.0
+        assert v["calm_aileron_pp_rad"] > 0.0 and v["calm_rudder_pp_rad"] > 0.0
     # the validation runs fly the calm runs of the validation seed too
     for c in r["validation"]["candidates"]:
         assert c["validation_J"] == pytest.approx(value(c["trial"], 1001)["J"], rel=1e-12)
     assert r["calm_on"] == "tune-short-calm" and r["calm_runs"] == 2
     text = (tmp_path / "t.toml").read_text()
-    assert "+ 0.025 mean calm-air aileron peak to peak / 0.5 deg (runs 0..1 in tune-short-calm" in text
-    assert "calm aileron p-p" in text
-    assert aileron_travel_rad(load_scenario("still-air-real")) == pytest.approx(math.radians(43.0))
+    assert ("+ 0.025 mean calm-air peak to peak (summed over those surfaces) / 0.5 deg (runs 0..1 in "
+            "tune-short-calm") in text
+    assert "calm p-p aileron" in text and " + rudder " in text
+    assert surface_travel_rad(load_scenario("still-air-real"))["aileron"] == pytest.approx(math.radians(43.0))
 
 
 @pytest.mark.parametrize("calm, runs, msg", [

@@ -517,15 +517,16 @@ def cmd_tune(args) -> int:
                out=args.out, progress=not args.quiet, command=args.command_line,
                also_train_on=also,
                validate_runs=args.validate_runs, validate_top=args.validate_top,
-               calm_on=args.calm_on, calm_runs=args.calm_runs if args.calm_runs is not None else 1)
+               calm_on=args.calm_on, calm_runs=args.calm_runs if args.calm_runs is not None else 1,
+               **({"activity": tuple(args.activity.split(","))} if args.activity is not None else {}))
 
     def human(o):
         b, s0 = o["objective"], o["start"]
         print(f"tuned {o['controller']} for {o['scenario']} in {o['elapsed_s']:.0f} s ({o['budget']} trials): "
               f"J {s0['J']:.4f} -> {b['J']:.4f}, training success {s0['success_rate']:.3f} -> "
               f"{b['success_rate']:.3f}"
-              + (f", calm-air aileron p-p {math.degrees(s0['calm_aileron_pp_rad']):.2f} -> "
-                 f"{math.degrees(b['calm_aileron_pp_rad']):.2f} deg" if o.get("calm_on") else "")
+              + (f", calm-air p-p over {' + '.join(o['activity'])} {math.degrees(s0['calm_pp_rad']):.2f} -> "
+                 f"{math.degrees(b['calm_pp_rad']):.2f} deg" if o.get("calm_on") else "")
               + f"; wrote {o['out']}")
         for k, v in o["params"].items():
             print(f"  controller.{k} = {json.dumps(v)}" if isinstance(v, str) else f"  controller.{k} = {v:.6g}")
@@ -912,8 +913,11 @@ def build_parser() -> argparse.ArgumentParser:
                     "case1-light-real")
     tu.add_argument("--calm-on", default=None,
                     help="a scenario of the same world without turbulence whose runs, flown with SCENARIO's "
-                    "controller section, add the calm-air term (0.025 x mean aileron peak to peak / 0.5 deg) to "
-                    "the objective, e.g. --calm-on still-air-real")
+                    "controller section, add the calm-air term (0.025 x mean peak to peak, summed over the "
+                    "--activity surfaces, / 0.5 deg) to the objective, e.g. --calm-on still-air-real")
+    tu.add_argument("--activity", default=None,
+                    help="the surfaces the activity and calm-air terms count, comma-separated among aileron, "
+                    "elevator, rudder (default: all three, the protocol's), e.g. --activity aileron,elevator")
     tu.add_argument("--calm-runs", type=_int_type(1, 200), default=None,
                     help="calm-air runs per trial with --calm-on (runs 0..N-1 of the training seed; default: 1), "
                     "e.g. --calm-runs 1")

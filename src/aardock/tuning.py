@@ -40,6 +40,12 @@ Procedure (the same for every controller, in code so that nobody tunes one by ha
      (100 against 99 docked); FLC better in 22, worse in 77 (47 against 66 docked); ADRC
      better in 7, worse in 93 (15 against 0 diverged). No one source is right for every
      controller, so each one's tuning chooses.
+   - BHOSM, FLC and ADRC: the time constant of eq 12's probe-arm low-pass, ``probe_arm_tau_s``
+     (our departure, 2 s in the starting scenarios; 0, the arm held at its first value, is a
+     variant outside the log range). It was fixed at 2 s until the realistic ablation on the
+     tuned sets (docs/ABLATIONS.md) found the low-pass better than the arm held or unfiltered
+     for each of the three, on sets that had been tuned with it: a fair comparison lets each
+     controller's tuning choose it.
 
    The Gamma of an observer with a boundary layer (``observer_bw`` > 0; in the shipped cases
    the flight-path and attitude observers, 40 rad/s) is not free, and this is a choice of
@@ -88,29 +94,36 @@ Procedure (the same for every controller, in code so that nobody tunes one by ha
 4. **Objective** on the training runs (campaign seed ``train_seed``, runs 0..n-1: turbulence
    seeds drawn exactly as a campaign draws them), to be minimised:
 
-       J = (1 - S) + 0.1 median(min(R_max, 3 m)) / R0 + 0.1 mean(TV_a + TV_e) / T + D + mean(lost)
+       J = (1 - S) + 0.1 median(min(R_max, 3 m)) / R0 + 0.1 mean(TV_a + TV_e + TV_r) / T + D + mean(lost)
 
    with S the success rate (R <= R0 over the metrics window, no divergence), R_max per run,
-   TV_a, TV_e the total variation of the applied aileron and elevator over the window of
-   length T (rad; so the third term is a mean surface rate in rad/s, the control-activity
-   penalty; the rudder is not counted: a study, ``tune(activity=ACTIVITY_SURFACES)``, measures
-   what counting it changes, because the realistic LQR set tuned without it docks through
-   sideslip with a rate-limited rudder in calm air, docs/RUDDER-ACTIVITY.md), D the fraction of
-   runs that diverged and lost the fraction of the run a divergence cut off (0 for a run that did
-   not diverge), which tells "diverged at 5 s" from "diverged at 90 s" where every trial diverges.
+   TV_a, TV_e, TV_r the total variation of the applied aileron, elevator and rudder over the
+   window of length T (rad; so the third term is a mean surface rate in rad/s, the
+   control-activity penalty), D the fraction of runs that diverged and lost the fraction of the
+   run a divergence cut off (0 for a run that did not diverge), which tells "diverged at 5 s"
+   from "diverged at 90 s" where every trial diverges. The rudder is counted since the sets of
+   then, tuned with the aileron and elevator only, shipped a realistic LQR set that docked
+   through sideslip with its rudder at the servo's 120 deg/s rate limit in calm air (16.2 deg
+   peak to peak, docs/RUDDER-ACTIVITY.md): a surface the objective does not see is free to
+   every tuner, and an engineer would reject that rudder. ``tune(activity=...)`` names other
+   surfaces for a study (``("aileron", "elevator")``: the earlier objective).
    With a calm-air scenario (``calm_on``: the same world without turbulence, in the realistic
    world ``still-air-real``) J also has
 
-       + 0.025 mean(pp_calm) / 0.5 deg
+       + 0.025 mean(pp_a + pp_e + pp_r) / 0.5 deg
 
-   with pp_calm the aileron's peak to peak over the metrics window of each calm-air run (runs
-   0..calm_runs-1 of the same campaign seed; a run that diverged or failed counts the aileron's
-   whole travel), 0.5 deg being the calm-air target asked of BHOSM in the realistic world. Added
-   after the realistic sets tuned without it moved their ailerons 2-14 deg peak to peak in calm
-   air (BHOSM 8.2, FLC 13.5, ADRC 8.1, LQR 2.1 deg): in turbulence the activity term cannot tell
-   a noise- or servo-driven oscillation from the work of tracking the drogue, and a calm-air
-   oscillation costs nothing in success. scripts/tune_all.py applies it in a second stage, from
-   the gains tuned without it (its docstring says why).
+   with pp_a, pp_e, pp_r the aileron's, elevator's and rudder's peak to peak over the metrics
+   window of each calm-air run (runs 0..calm_runs-1 of the same campaign seed; a run that
+   diverged or failed counts each surface's whole travel), over the same surfaces as the
+   activity term; 0.5 deg is the calm-air aileron target asked of BHOSM in the realistic world.
+   Added after the realistic sets tuned without it moved their ailerons 2-14 deg peak to peak in
+   calm air (BHOSM 8.2, FLC 13.5, ADRC 8.1, LQR 2.1 deg): in turbulence the activity term cannot
+   tell a noise- or servo-driven oscillation from the work of tracking the drogue, and a calm-air
+   oscillation costs nothing in success. It took the aileron alone until the rudder above showed
+   that a term over one surface moves the oscillation onto another: with the rudder counted in
+   the activity term only (weight 0.1), the LQR set retuned still held its calm-air rudder at
+   the rate limit (13.2 deg peak to peak, docs/RUDDER-ACTIVITY.md). scripts/tune_all.py applies
+   it in a second stage, from the gains tuned without it (its docstring says why).
    A run that diverges counts R_max = 3 m and the activity it had; a run that failed (an
    exception) counts as diverged over the whole run. With D a diverged run costs 2 + lost (and
    the 3 m cap in the median) against 1 for a miss: without it, pooled training on the two
@@ -163,11 +176,13 @@ RANGE_FACTOR = 4.0
 R_CAP_M = 3.0
 W_RMAX = 0.1
 W_ACTIVITY = 0.1
-# the surfaces whose total variation the activity term counts (step 4): the shipped sets' objective;
-# a study may add the rudder (``tune(activity=...)``, scripts/rudder_activity.py)
-ACTIVITY = ("aileron", "elevator")
+# the surfaces whose total variation the activity term and whose calm-air peak to peak the calm
+# term count (step 4): the protocol's, every control surface; a study may name fewer
+# (``tune(activity=...)``; ("aileron", "elevator") is the objective before the rudder was counted)
 ACTIVITY_SURFACES = ("aileron", "elevator", "rudder")
-# the calm-air term (step 4): W_CALM per CALM_PP_REF_RAD of calm-air aileron peak to peak
+ACTIVITY = ACTIVITY_SURFACES
+# the calm-air term (step 4): W_CALM per CALM_PP_REF_RAD of calm-air peak to peak (summed over the
+# surfaces)
 W_CALM = 0.025
 CALM_PP_REF_RAD = math.radians(0.5)  # the calm-air target asked of BHOSM in the realistic world
 MAX_CALM_RUNS = 200
@@ -175,7 +190,7 @@ MAX_CALM_RUNS = 200
 # (section path, field) of each controller's free gains; "lqr" and "adrc": every field
 _OBSERVER_GAINS = ("Gamma_vk", "Gamma1", "Gamma2", "Gamma3", "Gamma4")  # observer_bw's order
 _CASCADE = [("gains", n) for n in ("H1", "H2", "H3", "H_vk", "ref_order") + _OBSERVER_GAINS
-            + ("drogue_rate_weight",)]
+            + ("drogue_rate_weight", "probe_arm_tau_s")]
 # weights bounded to [0, 1]: searched over the whole range on a linear scale
 _FRACTIONS = {("gains", "drogue_rate_weight"), ("gains", "sideslip_pointing")}
 # structural choices: searched as the index of their option (an integer over its whole range);
@@ -221,7 +236,8 @@ def free_gains(scn: Scenario, controller: str) -> list[tuple[str, str]]:
         if isinstance(v, (int, float)) and not isinstance(v, bool):
             out.append((controller, f))
     if controller == "adrc":  # the same cascade above its loops: eq 12 and eq 14's feedforward
-        out += [("gains", "ref_order"), ("gains", "drogue_rate_weight")] + _drogue_rate_source(scn)
+        out += [("gains", "ref_order"), ("gains", "drogue_rate_weight"), ("gains", "probe_arm_tau_s")]
+        out += _drogue_rate_source(scn)
         out += _pointing_weight(scn)
     return out
 
@@ -307,21 +323,23 @@ def _is_int(scn: Scenario, key: str) -> bool:
     return isinstance(v, int) and not isinstance(v, bool)
 
 
-def calm_aileron_pp_rad(row: dict, travel_rad: float) -> float:
-    """A calm-air run's aileron peak to peak over the metrics window (rad) for the calm term of J:
-    a run that diverged or failed, or whose figure is not finite, counts the whole travel."""
-    pp = row.get("aileron_pp_deg")
+def calm_pp_rad(row: dict, surface: str, travel_rad: float) -> float:
+    """A calm-air run's peak to peak of one surface over the metrics window (rad) for the calm
+    term of J: a run that diverged or failed, or whose figure is not finite, counts the surface's
+    whole travel."""
+    pp = row.get(f"{surface}_pp_deg")
     if row["diverged"] or row["status"] != "completed" or pp is None or not math.isfinite(pp):
         return travel_rad
     return min(math.radians(pp), travel_rad)
 
 
 def objective_value(rows: list[dict], window_s: float, R0: float = 0.3, duration_s: float = 100.0,
-                    calm_rows: list[dict] | None = None, aileron_travel_rad: float = math.inf,
+                    calm_rows: list[dict] | None = None, travel_rad: dict | None = None,
                     calm_weight: float = W_CALM, activity: tuple[str, ...] = ACTIVITY) -> dict:
     """J of the module docstring from campaign rows (``campaign._row``), and its parts; with
-    ``calm_rows`` (the calm-air runs, step 4) also the calm term, each calm run's aileron peak to
-    peak capped at ``aileron_travel_rad``; ``activity``: the surfaces the activity term counts."""
+    ``calm_rows`` (the calm-air runs, step 4) also the calm term, each calm run's peak to peak of
+    each surface capped at its travel (``travel_rad``: surface name -> rad, ``surface_travel_rad``);
+    ``activity``: the surfaces the activity and calm terms count."""
     if not rows:
         raise ValueError("no training runs")
     ok = [(not r["diverged"]) and r["status"] == "completed" and r["time_outside_R0_s"] == 0 for r in rows]
@@ -344,12 +362,15 @@ def objective_value(rows: list[dict], window_s: float, R0: float = 0.3, duration
     if calm_rows is not None:
         if not calm_rows:
             raise ValueError("no calm-air runs")
-        if not math.isfinite(aileron_travel_rad):
-            raise ValueError("calm-air runs need the aileron's travel (aileron_travel_rad), the charge of a "
-                             "diverged one")
-        pp = float(np.mean([calm_aileron_pp_rad(r, aileron_travel_rad) for r in calm_rows]))
-        J += calm_weight * pp / CALM_PP_REF_RAD
-        out["calm_aileron_pp_rad"] = pp
+        missing = [name for name in activity if not math.isfinite((travel_rad or {}).get(name, math.inf))]
+        if missing:
+            raise ValueError(f"calm-air runs need each counted surface's travel (travel_rad: {', '.join(missing)}), "
+                             "the charge of a diverged run")
+        each = {name: float(np.mean([calm_pp_rad(r, name, travel_rad[name]) for r in calm_rows]))
+                for name in activity}
+        J += calm_weight * sum(each.values()) / CALM_PP_REF_RAD
+        out["calm_pp_rad"] = sum(each.values())
+        out.update({f"calm_{name}_pp_rad": v for name, v in each.items()})
     return {"J": J, **out}
 
 
@@ -397,27 +418,28 @@ def _rejected(base: Scenario, controller: str, params: dict) -> str | None:
 def _trial_value(pool, base: Scenario, controller: str, params: dict, training, train_seed: int,
                  train_runs: int, workers: int, calm=None, activity: tuple[str, ...] = ACTIVITY) -> dict:
     """J and its parts for one trial's gains, pooled over the training scenarios; ``calm``
-    (scenario, settled hose, runs, aileron travel in rad, weight) adds the calm-air term of
+    (scenario, settled hose, runs, surface travels in rad, weight) adds the calm-air term of
     step 4, flown on runs 0..runs-1 of the same campaign seed; ``activity``: the surfaces the
     activity term counts."""
     rows = [r for scn, hose_state in training
             for r in _evaluate(pool, scn, controller, params, train_seed, train_runs, hose_state, workers)]
-    calm_rows, travel, weight = None, math.inf, W_CALM
+    calm_rows, travel, weight = None, None, W_CALM
     if calm is not None:
         calm_scn, calm_hose, calm_runs, travel, weight = calm
         calm_rows = _evaluate(pool, calm_scn, controller, params, train_seed, calm_runs, calm_hose, workers)
     return objective_value(rows, base.timing.duration_s - base.timing.metrics_start_s,
-                           duration_s=base.timing.duration_s, calm_rows=calm_rows, aileron_travel_rad=travel,
+                           duration_s=base.timing.duration_s, calm_rows=calm_rows, travel_rad=travel,
                            calm_weight=weight, activity=activity)
 
 
-def aileron_travel_rad(scn: Scenario) -> float:
-    """The aileron's whole travel (upper - lower limit, rad) as the scenario flies it."""
+def surface_travel_rad(scn: Scenario) -> dict[str, float]:
+    """Each control surface's whole travel (upper - lower limit, rad) as the scenario flies it,
+    by name (the actuator arrays' order: aileron, elevator, rudder)."""
     from .receiver.aircraft import load_aircraft
     from .sim.build import actuator_arrays
 
     lo, hi, *_ = actuator_arrays(scn, load_aircraft(scn.receiver.aircraft))
-    return float(hi[0] - lo[0])
+    return {name: float(hi[i] - lo[i]) for i, name in enumerate(ACTIVITY_SURFACES)}
 
 
 def _runs_key(scn: Scenario) -> str:
@@ -593,7 +615,7 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
     if calm_on is not None:
         calm_scn = check_calm_scenario(base, calm_on, calm_runs)
         check_flight_condition(calm_scn)
-        calm = (calm_scn, settled_hose(calm_scn), calm_runs, aileron_travel_rad(calm_scn), calm_weight)
+        calm = (calm_scn, settled_hose(calm_scn), calm_runs, surface_travel_rad(calm_scn), calm_weight)
     space = {f"{s}.{f}": _bounds(base, s, f) for s, f in free_gains(base, controller)}
     training = [(base, settled_hose(base))] + [(scn, settled_hose(scn)) for scn in extra]
     t0 = time.perf_counter()
@@ -685,14 +707,19 @@ def written_params(params: dict) -> dict:
 
 
 def _calm_text(parts: dict) -> str:
-    pp = parts.get("calm_aileron_pp_rad")
-    return "" if pp is None else f", calm aileron p-p {math.degrees(pp):.2f} deg"
+    """The calm-air peak to peak of each counted surface, e.g. ', calm p-p aileron 0.70 + rudder
+    1.20 deg'."""
+    each = [(k[len("calm_"):-len("_pp_rad")], v) for k, v in parts.items()
+            if k.startswith("calm_") and k.endswith("_pp_rad") and k != "calm_pp_rad"]
+    if not each:
+        return ""
+    return ", calm p-p " + " + ".join(f"{name} {math.degrees(v):.2f}" for name, v in each) + " deg"
 
 
 def _activity_text(result: dict) -> str:
-    """The surfaces the activity term counted, where they are not the protocol's (ACTIVITY)."""
-    act = tuple(result.get("activity") or ACTIVITY)
-    return "" if act == ACTIVITY else f"; {' + '.join(act)}"
+    """The surfaces the activity and calm terms counted (a file before the rudder was counted has
+    no "activity": it counted the aileron and elevator)."""
+    return f"; {' + '.join(result.get('activity') or ('aileron', 'elevator'))}"
 
 
 def tuned_scenario_toml(base: Scenario, result: dict, command: str | None) -> str:
@@ -711,7 +738,7 @@ def tuned_scenario_toml(base: Scenario, result: dict, command: str | None) -> st
         f"# Objective J = (1 - S) + {W_RMAX} median(min(R_max, {R_CAP_M} m))/R0 + {W_ACTIVITY} "
         f"mean surface rate (rad/s{_activity_text(result)}) + fraction of runs diverged + mean fraction of the "
         "run lost to divergence"
-        + (f" + {result.get('calm_weight', W_CALM):g} mean calm-air aileron peak to peak / "
+        + (f" + {result.get('calm_weight', W_CALM):g} mean calm-air peak to peak (summed over those surfaces) / "
            f"{math.degrees(CALM_PP_REF_RAD):g} deg (runs "
            f"0..{result['calm_runs'] - 1} in {result['calm_on']}, no turbulence)." if result.get("calm_on") else "."),
         f"# Start: J = {s['J']:.4f} (S = {s['success_rate']:.3f}{_calm_text(s)}); tuned: J = {o['J']:.4f} "
