@@ -125,10 +125,22 @@ def test_drogue_filter_removes_the_relative_navigation_latency():
     assert np.sqrt((err ** 2).mean()) < 0.7 * np.sqrt((raw_err ** 2).mean())
 
 
-def test_the_filter_needs_every_step():
-    with pytest.raises(ValueError, match="navigation.filter = 'kalman' runs at every step"):
-        load_scenario("case1-light").with_updates(navigation={"filter": "kalman"},
-                                                  controller={"rate_hz": 25.0})
+def test_the_filter_steps_with_the_controller():
+    """The filter runs at the controller's sample: a sensor it corrects with must deliver on its
+    steps (latency and period whole samples), named in the error; at half the loop step with the
+    same controller rate the filter keeps the step of the controller's sample."""
+    with pytest.raises(ValueError, match=r"sensors.ins_position.delay_s = 0.02 must be a whole number of "
+                       r"the controller's samples \(controller.rate_hz = 25\)"):
+        load_scenario("case1-light-real").with_updates(controller={"rate_hz": 25.0})
+    from aardock.sim import build
+
+    a, b = (build(load_scenario("case1-light-real").with_updates(timing={"dt_s": dt})) for dt in (0.02, 0.01))
+    for w, every in ((a.world, 1), (b.world, 2)):
+        assert w.nav_params[0]["every_steps"] == every and w.nav_params[0]["dt_s"] == pytest.approx(0.02)
+    for name in ("rel_delay_steps", "rel_hold_steps", "position_delay_steps", "position_hold_steps"):
+        assert a.world.nav_params[0][name] == b.world.nav_params[0][name], name
+    # the sensor noise is drawn per controller sample: the same table at either step
+    np.testing.assert_array_equal(a.noise, b.noise)
 
 
 @pytest.mark.parametrize("pos_delay_s, rel_delay_s", [(0.0, 0.0), (0.0, 0.06), (0.02, 0.0), (0.02, 0.06)])

@@ -12,9 +12,14 @@ The tuned sets of the paper's world (``case2-moderate-<controller>-tuned``, ever
 are held to the same R_max tolerance and, stated with it, to a success count (R_max <= R0 and
 no divergence) that differs by at most one of the six runs between the steps. Measured: median
 relative R_max difference BHOSM 1.8 %, FLC 3.4 %, LQR 0.4 %, ADRC 4.0 %; the success counts
-equal for each. The realistic world ties the step to the controller: its navigation filter runs
-at every step and needs controller.rate_hz = 1 / dt, so halving dt there flies a controller
-sampled twice as fast, another system; it is not compared here.
+equal for each.
+
+The realistic tuned sets (``case2-moderate-real-<controller>-tuned``) are held to the same two
+tolerances in ``case1-light-real`` and ``case2-moderate-real``. Their controller samples at
+50 Hz at either step (``controller.rate_hz``), and so do the navigation filter and the sensor
+noise table (``sensing.navigation``, ``sensing.sensors``): halving dt refines the plant, the
+hose, the flows and the servos, not the controller's system. (Before the filter stepped with
+the controller it ran at every step, so this comparison flew another system and was not made.)
 """
 
 from __future__ import annotations
@@ -68,6 +73,29 @@ def test_tuned_sets_do_not_depend_on_the_step(controller):
     for case in ("case1-light", "case2-moderate"):
         for seed in (1, 2, 3):
             (r2, s2), (r1, s1) = _tuned_run(case, controller, seed, 0.02), _tuned_run(case, controller, seed, 0.01)
+            rel.append(abs(r1 - r2) / r2)
+            ok[0.02] += s2
+            ok[0.01] += s1
+    assert np.median(rel) <= 0.10, rel
+    assert abs(ok[0.02] - ok[0.01]) <= 1, ok
+
+
+def _tuned_real_run(case, controller, seed, dt):
+    tuned = load_scenario(f"case2-moderate-real-{controller}-tuned").model_dump(exclude_unset=True)["controller"]
+    scn = load_scenario(case).with_updates(controller=tuned).with_updates(
+        timing={"dt_s": dt}, flows={"gust_spacing_m": 2.0, "seed": seed})
+    assert scn.control_every == round(0.02 / dt)  # the controller's 50 Hz at either step
+    m = metrics_of(simulate(scn, controller, log=False))
+    return m["R_max_m"], (not m["diverged"]) and m["R_max_m"] <= 0.3
+
+
+@pytest.mark.parametrize("controller", ["bhosm", "flc", "lqr", "adrc"])
+def test_realistic_tuned_sets_do_not_depend_on_the_step(controller):
+    rel, ok = [], {0.02: 0, 0.01: 0}
+    for case in ("case1-light-real", "case2-moderate-real"):
+        for seed in (1, 2, 3):
+            (r2, s2), (r1, s1) = (_tuned_real_run(case, controller, seed, 0.02),
+                                  _tuned_real_run(case, controller, seed, 0.01))
             rel.append(abs(r1 - r2) / r2)
             ok[0.02] += s2
             ok[0.01] += s1

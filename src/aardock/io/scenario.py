@@ -405,11 +405,21 @@ class Scenario(StrictModel):
                 raise ValueError(f"controller.rate_hz = {self.controller.rate_hz} must give a whole number "
                                  f"of timing.dt_s = {dt} s steps per sample (allowed: {1 / dt:g} Hz divided "
                                  "by 1, 2, 3, ...)")
-        if self.navigation.filter != "none" and self.controller.rate_hz is not None \
-                and abs(self.controller.rate_hz * dt - 1.0) > 1e-9:
-            raise ValueError(f"navigation.filter = {self.navigation.filter!r} runs at every step: it needs "
-                             f"controller.rate_hz = {1 / dt:g} (1 / timing.dt_s) or unset, got "
-                             f"{self.controller.rate_hz}")
+        if self.navigation.filter != "none" and self.controller.rate_hz is not None:
+            # the filter steps with the controller's sample (sensing.navigation): the samples it
+            # detects must arrive on its steps
+            sample = 1.0 / self.controller.rate_hz
+            for name in ("ins_position", "ins_velocity", "relative_navigation"):
+                ch = getattr(self.sensors, name)
+                for what, v in (("delay_s", ch.delay_s), ("rate_hz", ch.rate_hz)):
+                    if v is None:
+                        continue
+                    n = v / sample if what == "delay_s" else 1.0 / (v * sample)
+                    if abs(n - round(n)) > 1e-6 or (what == "rate_hz" and round(n) < 1):
+                        raise ValueError(
+                            f"sensors.{name}.{what} = {v:g} must be a whole number of the controller's samples "
+                            f"(controller.rate_hz = {self.controller.rate_hz:g}): navigation.filter = "
+                            f"{self.navigation.filter!r} steps with the controller")
         if self.controller.gains.drogue_rate == "navigation" and self.navigation.filter != "kalman":
             raise ValueError("controller.gains.drogue_rate = 'navigation' needs navigation.filter = 'kalman' "
                              f"(no sensor measures the drogue's velocity), got {self.navigation.filter!r}")

@@ -79,6 +79,7 @@ N_ACC = 4  # states of the drogue acceleration model per axis (drogue_accelerati
 NAV_PARAMS = dtype_of((
     Field("enabled", (), "1", "1: filter on; 0: the measurement passes unchanged"),
     Field("dt_s", (), "s", "step of the filter (the controller's sample period)"),
+    Field("every_steps", (), "1", "loop steps per filter step (the controller's, filter on; 1 off)", "i8"),
     Field("k_position", (), "rad/s", "crossover of the CG-position complementary filter"),
     Field("position_delay_steps", (), "1", "nominal INS-position latency", "i8"),
     Field("position_hold_steps", (), "1", "nominal INS-position update period (>= 1)", "i8"),
@@ -126,12 +127,20 @@ NAV_STATE = dtype_of((
 ))
 
 
-def navigation_params(scn, dt_s: float, probe_body_m, g_mps2: float) -> np.ndarray:
-    """The filter record from the scenario's ``[navigation]`` and nominal ``[sensors]``."""
+def navigation_params(scn, loop_dt_s: float, probe_body_m, g_mps2: float) -> np.ndarray:
+    """The filter record from the scenario's ``[navigation]`` and nominal ``[sensors]``. The
+    filter steps with the controller's sample (``scn.control_every`` loop steps of
+    ``loop_dt_s``; the loop runs it at those steps only), so its delays and holds are counted in
+    controller samples (the scenario checks that they are whole ones) and a run at half the
+    step with the same controller rate filters the same samples. Off, it copies the
+    measurement at every step."""
     rec = np.zeros(1, NAV_PARAMS)
     r = rec[0]
     nav, sen = scn.navigation, scn.sensors
     r["enabled"] = 1.0 if nav.filter == "kalman" else 0.0
+    every = scn.control_every if nav.filter == "kalman" else 1
+    r["every_steps"] = every
+    dt_s = every * loop_dt_s
     r["dt_s"] = dt_s
 
     def steps(ch):
@@ -462,7 +471,7 @@ def drogue_acceleration_model(nav, axis: int, dt: float, tau: float, sigma: floa
 def align_station(p, s, meas, station):
     """Move the pre-contact CG station (y, z) one step towards the drogue as the receiver sees
     it (``Navigation.station_align_tau_s`` says when and why; a no-op at tau = 0). Called at
-    every loop step before tracking, with the loop step p.dt_s.
+    filter step before tracking, with the filter's step p.dt_s.
 
     The drogue as the receiver sees it is d^ = p^_CG + R^_IB p_bp + r (position estimate,
     probe arm at the measured attitude, measured drogue-minus-probe vector; with docking on, r

@@ -28,7 +28,11 @@ that var(b) grows as w^2 t; kappa r is the relative-navigation noise growing wit
 to the drogue. The draws n and m are made once per run from the scenario seed (stream (seed, 7);
 the accelerometers, added later, draw from a stream of their own, (seed, 8), so that the other
 sensors' errors are those they had before) and tabulated with the walk already summed
-(``sensor_noise``). With every term zero (the
+(``sensor_noise``). The table has a row per controller sample, not per step: the output of
+step k draws row k // noise_every (``noise_every`` = the loop steps per controller sample, 1 in
+every shipped scenario), so a run at half the step with the same controller rate meets the same
+draws at the same times (the dt test's realistic world), and the walk's increments are those of
+the controller's period. With every term zero (the
 default) the sensor is ideal: the paper's world. Delays are whole steps, kept in a ring buffer
 of the (lagged) true signals; nothing is allocated in the loop.
 """
@@ -73,14 +77,17 @@ SENSOR_PARAMS = dtype_of((
     Field("g_mps2", (), "m/s^2", "gravity, for the accelerometers' specific force"),
     Field("delay_steps", (N_SENSORS,), "1", "latency in controller steps", "i8"),
     Field("hold_steps", (N_SENSORS,), "1", "update period in controller steps (>= 1)", "i8"),
+    Field("noise_every", (), "1", "loop steps per row of the noise table (the controller's sample)", "i8"),
 ))
 
 
-def sensor_params(scn, dt_s: float, g_mps2: float) -> np.ndarray:
-    """The sensor record from the scenario's ``sensors`` section (see config.Sensors)."""
+def sensor_params(scn, dt_s: float, g_mps2: float, noise_every: int = 1) -> np.ndarray:
+    """The sensor record from the scenario's ``sensors`` section (see config.Sensors);
+    ``noise_every``: loop steps per row of the noise table (the module docstring)."""
     rec = np.zeros(1, SENSOR_PARAMS)
     r = rec[0]
     r["dt_s"] = dt_s
+    r["noise_every"] = noise_every
     r["g_mps2"] = g_mps2
     for i, name in enumerate(SENSOR_NAMES):
         ch = getattr(scn.sensors, name)
@@ -95,9 +102,15 @@ def sensor_params(scn, dt_s: float, g_mps2: float) -> np.ndarray:
     return rec
 
 
+def noise_rows(rec: np.ndarray, n_steps: int) -> int:
+    """Rows of the noise table for a run of n_steps steps (steps 0..n_steps)."""
+    return n_steps // int(rec[0]["noise_every"]) + 1
+
+
 def sensor_noise(rec: np.ndarray, n_rows: int, seed: int) -> np.ndarray:
     """The pre-drawn error table, (n_rows, N_NOISE_COLUMNS): per channel the bias walk (already
-    summed) plus sigma n, then the relative-navigation unit draws n (see the module docstring).
+    summed, increments of the row's period noise_every dt) plus sigma n, then the
+    relative-navigation unit draws n (see the module docstring).
     Streams of their own, (seed, 7) and for the accelerometers (seed, 8), apart from the
     turbulence. A single zero row when no sensor
     has noise or a bias walk (the loop then reads row 0 throughout)."""
@@ -106,7 +119,7 @@ def sensor_noise(rec: np.ndarray, n_rows: int, seed: int) -> np.ndarray:
     if not (np.any(sigma > 0) or np.any(walk > 0) or r["noise_per_m"] > 0):
         return np.zeros((1, N_NOISE_COLUMNS))
     table = np.empty((n_rows, N_NOISE_COLUMNS))
-    sqdt = math.sqrt(r["dt_s"])
+    sqdt = math.sqrt(r["dt_s"] * r["noise_every"])
     for stream, cols in ((7, slice(0, _FIRST_CHANNELS)), (8, slice(_FIRST_CHANNELS, N_CHANNELS))):
         rng = np.random.default_rng([seed, stream])
         n = cols.stop - cols.start
@@ -202,7 +215,7 @@ def sense(p, ring, k, t, noise, meas):
     output. noise: (rows, N_NOISE_COLUMNS) pre-drawn noise; a single row means noise-free.
     """
     n = ring.shape[0]
-    nk = k if noise.shape[0] > 1 else 0
+    nk = k // p.noise_every if noise.shape[0] > 1 else 0
     for s in range(N_SENSORS):
         if k % p.hold_steps[s] != 0:
             continue

@@ -31,7 +31,7 @@ from ..receiver.frames import dcm_body_to_ned
 from ..receiver.trim import trim_level
 from ..sensing.measurement import MEASUREMENT
 from ..sensing.navigation import navigation_params
-from ..sensing.sensors import N_NOISE_COLUMNS, N_TRUTH, ring_size, sensor_noise, sensor_params
+from ..sensing.sensors import N_NOISE_COLUMNS, N_TRUTH, noise_rows, ring_size, sensor_noise, sensor_params
 from .divergence import DIVERGENCE_REASONS, DIVERGENCE_STATE
 from .log import LOG_GROUPS, new_log
 from .loop import init_controller, run_loop
@@ -232,9 +232,9 @@ def build(scn: Scenario, hose_state=None) -> Setup:
     dcm_body_to_ned(x0[6:10], C)
     x0[0:3] = place(drogue_settled)
     world = world._replace(station_yz=x0[1:3].copy())
-    sp = sensor_params(scn, dt, G0)
+    sp = sensor_params(scn, dt, G0, scn.control_every)
     return Setup(scn, n_steps, world, ac_ctrl, tr, x0, tr.controls(), hpos, hvel, drogue_settled,
-                 sp, sensor_noise(sp, n_steps + 1, scn.flows.seed))
+                 sp, sensor_noise(sp, noise_rows(sp, n_steps), scn.flows.seed))
 
 
 def dock_params(scn: Scenario, hspec) -> np.ndarray:

@@ -3,8 +3,9 @@
 One controller step (dt) advances, in this order: the tanker (straight and level, north), the
 flow field over the receiver and at the hose nodes (the tanker wake evaluated every
 ``w.wake_every`` steps and extrapolated linearly between, ``flows.total``; 1: every step), the
-sensing stage (truth -> measurement),
-the controller (measurement and its own aircraft model only; every ``control_every`` steps, its
+sensing stage (truth -> measurement) and the navigation filter shared by every controller (on,
+it steps with the controller's sample and its output is held in between; off, it copies the
+measurement every step), the controller (measurement and its own aircraft model only; every ``control_every`` steps, its
 command held in between and applied ``command_delay_steps`` later), the actuators, the receiver
 plant (RK4, truth) and the hose (``hose_substeps`` RK4 substeps). Every truth signal goes into
 one preallocated log row (``sim.log.LOG_ROW``) and the controller's own signals into its
@@ -185,11 +186,14 @@ def run_loop(w, n_steps, control_on, ac_model, cp, cstate, cout, sp, ring, noise
             else:
                 store_truth(sp[0], ring, k, x, fs.airspeed, fs.alpha, fs.beta, rel)
             sense(sp[0], ring, k, t, noise, meas[0])
-            # the navigation filter shared by every controller (a copy when off)
-            navigate(nav_params[0], nav[0], meas[0], meas_c[0])
+            # the navigation filter shared by every controller (a copy when off), at its own
+            # step (the controller's sample; held in between)
+            nav_step = k % nav_params[0].every_steps == 0
+            if nav_step:
+                navigate(nav_params[0], nav[0], meas[0], meas_c[0])
             rho_m = density(meas_c[0].position_ned[2], w.rho_model)
             tracking = t >= w.track_start_s - 1e-9
-            if not tracking:  # (after a capture tracking is switched off below, not here)
+            if not tracking and nav_step:  # (after a capture tracking is switched off below, not here)
                 align_station(nav_params[0], nav[0], meas_c[0], station)
             if dock_on:
                 d.s = s_cp
