@@ -109,8 +109,8 @@ def _job(args):
         m = metrics_of(simulate(base.with_updates(flows={"seed": SEED0 + i}), kind, log=False))
         r = float(m["R_max_m"]) if not m["diverged"] else math.inf
         out.append(r)
-        # the tuning objective's activity term: mean aileron + elevator surface rate (rad/s)
-        # (a non-finite one, as the tuning does, counts 0)
+        # mean aileron + elevator surface rate (rad/s), the tuning objective's activity term until
+        # it counted the rudder too (kept so, the paper rows being reused; a non-finite one counts 0)
         u = ((m.get("tv_aileron") or 0.0) + (m.get("tv_elevator") or 0.0)) / window
         act.append(u if math.isfinite(u) else 0.0)
     return case, kind, label, np.array(out), np.array(act)
@@ -280,9 +280,9 @@ def main():
               "'calm p-p': the aileron's peak to peak over the metrics window of one `" + REAL_CALM + "` run "
               "with the variant (the calm-air target asked of BHOSM: 0.5 deg). "
               "'surface rate': the mean over the runs of the aileron's and elevator's total variation "
-              "over the metrics window per second, the tuning objective's activity term (docs: "
-              "aardock.tuning, step 4); the paired test is on R_max only, the tuning also weighs this, "
-              "success and, in the realistic world, the calm-air aileron.", "",
+              "over the metrics window per second, the tuning objective's activity term before it counted "
+              "the rudder too (aardock.tuning, step 4); the paired test is on R_max only, the tuning also "
+              "weighs activity, success and, in the realistic world, the calm-air surfaces.", "",
               "| variant | controller | case | success | median R_max (m) | diverged | surface rate (rad/s) "
               "| worse / better than tuned | p | calm p-p (deg) |",
               "|---|---|---|---|---|---|---|---|---|---|"]

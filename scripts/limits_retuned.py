@@ -158,8 +158,8 @@ def main():
              "the navigation filter, shared by every controller: a design, not an ideal part); the others say "
              "what the ideal part would be worth to a controller tuned for it. Success: R <= 0.3 m over the "
              "metrics window, no divergence (Wilson "
-             "95 %); a diverged run counts as infinite R_max; surface rate: the mean aileron + elevator "
-             "total variation per second over the window, the objective's activity term. The target asked "
+             "95 %); a diverged run counts as infinite R_max; surface rate: the mean aileron + elevator + "
+             "rudder total variation per second over the window, the objective's activity term. The target asked "
              "of BHOSM in the realistic world is 90 %.", "",
              "| world | training J, start -> tuned | retuned: success | median R_max (m) | p95 R_max (m) | "
              "diverged | surface rate (rad/s) | shipped set: success | median R_max (m) | p95 R_max (m) | "

@@ -210,19 +210,24 @@ def comparison_section(cmp: dict, runs: int) -> list[str]:
          "and ADRC, which fly the same eq-14 position loop, the weight of the drogue command's rate "
          "fed forward there (1: the paper; LQR feeds forward none) and, in the realistic world, the "
          "source of the drogue command (`drogue_rate`: Han's TD, the paper, or the navigation "
-         "filter's drogue state); a test requires "
+         "filter's drogue state), and the time constant of eq 12's probe-arm low-pass (our departure, "
+         "2 s before it was free); a test requires "
          "each to change a run): the "
          "same relative ranges (x1/4 to x4 of the starting gains, log "
          "scale; structural integers and that weight over their whole range, a choice as the index "
          "of its option), Optuna's CMA-ES with "
          "the same budget within "
          "a world, the same objective J = (1 - success) + 0.1 median(min(R_max, 3 m))/R0 + 0.1 mean "
-         "surface rate + fraction of runs diverged + mean fraction of the run lost to divergence, on "
+         "surface rate (aileron, elevator and rudder) + fraction of runs diverged + mean fraction of the run "
+         "lost to divergence, on "
          "training runs of campaign seed 1000 in `case2-moderate` (paper's world) or in both "
          "`case2-moderate-real` and `case1-light-real` (realistic world: in the moderate case alone no "
          "controller docks in any training run, so the success term would be flat), and in the realistic "
-         "world + 0.025 mean calm-air aileron peak to peak / 0.5 deg over one `still-air-real` run of the "
-         "same seed (the calm-air target asked of BHOSM; `aardock tune --calm-on`). Budget, training "
+         "world + 0.025 mean calm-air peak to peak (aileron + elevator + rudder) / 0.5 deg over one "
+         "`still-air-real` run of the same seed (0.5 deg: the calm-air aileron target asked of BHOSM; "
+         "`aardock tune --calm-on`). The rudder is counted in both terms since the sets tuned without it "
+         "shipped a realistic LQR set whose calm-air rudder swung 16.2 deg at the servo's 120 deg/s rate "
+         "limit (`docs/RUDDER-ACTIVITY.md`, measured on those sets). Budget, training "
          "runs and the choice of the shipped trial, per world, as the tuned files' headers say:", ""]
     L += tuning_headers()
     L += ["", "The tuned sets ship as "
@@ -303,18 +308,18 @@ def targets_section(cmp: dict) -> list[str]:
         else:
             verdict = "no difference shown (intervals overlap)"
         L.append(f"- `{sname}`, BHOSM {rate(b)} against {c.upper()} {rate(s)}: {verdict}.")
-    # where a baseline's rudder works far harder than BHOSM's: the activity term leaves the rudder free
+    # where a baseline's rudder works far harder than BHOSM's in calm air (the objective counts it
+    # since the realistic LQR set tuned without it held its rudder at the servo's rate limit)
     calm_b = cmp.get(("realistic", "calm", "bhosm"), {})
     for c in COMPARED:
         m = cmp.get(("realistic", "calm", c), {})
         rb, rc = calm_b.get("rms_rudder_rate_dps"), m.get("rms_rudder_rate_dps")
         if c == "bhosm" or rb is None or rc is None or not rc > 10 * max(rb, 0.1):
             continue
-        L.append(f"- {c.upper()}'s rudder, which the tuning objective's activity term does not count: in calm air "
-                 f"{m['rudder_pp_deg']:.2f} deg peak to peak at {rc:.1f} deg/s rms (largest "
-                 f"{m['max_rudder_rate_dps']:.0f} deg/s), against BHOSM's {calm_b['rudder_pp_deg']:.2f} deg at "
-                 f"{rb:.1f} deg/s: its results above come with that rudder (`docs/RUDDER-ACTIVITY.md` tunes it "
-                 "with the rudder counted).")
+        L.append(f"- {c.upper()}'s rudder works more than ten times harder than BHOSM's in calm air, although "
+                 f"the tuning objective counts it: {m['rudder_pp_deg']:.2f} deg peak to peak at {rc:.1f} deg/s rms "
+                 f"(largest {m['max_rudder_rate_dps']:.0f} deg/s), against BHOSM's {calm_b['rudder_pp_deg']:.2f} deg "
+                 f"at {rb:.1f} deg/s: its results above come with that rudder.")
     ref = cmp.get(("paper", "case2-moderate", "bhosm"))
     L += ["", "What limits them is measured elsewhere: `docs/REALISTIC-LIMITS.md` makes each imperfection "
           "of the realistic world ideal in turn under the realistic tuned BHOSM set (docking and the "

@@ -1,28 +1,30 @@
-"""What the rudder left out of the objective is worth to LQR's lead (issue 10).
+"""What counting the rudder in the objective is worth, and what drives LQR's rudder (issue 10).
 
     PYTHONPATH=src python scripts/rudder_activity.py [--budget 120] [--train-runs 40] \\
         [--validate-runs 40] [--eval-runs 200] [--controllers lqr,bhosm] [--workers 2] [--write] [--retune]
 
-Why: the objective every controller is tuned on (aardock.tuning, step 4) charges the total
-variation of the aileron and the elevator, not of the rudder. The realistic LQR set, which docks
-more case-2 runs than any other (docs/REPRODUCTION.md section 9), docks through sideslip as well
-as bank (docs/LATERAL-TRACKING.md), and in calm air (`still-air-real`) its rudder swings about
-16 deg peak to peak at the servo's 120 deg/s rate limit, where BHOSM's moves 0.35 deg: a
-rate-limited limit cycle the objective does not see, of the kind the issue found in BHOSM's
-aileron. Does LQR's lead survive when the rudder counts?
+Why: the objective every controller was tuned on (aardock.tuning, step 4) charged the total
+variation of the aileron and the elevator, not of the rudder, and its calm-air term the aileron
+alone. The realistic LQR set tuned so, which docked more case-2 runs than any other, docked
+through sideslip as well as bank (docs/LATERAL-TRACKING.md), and in calm air (`still-air-real`)
+its rudder swung about 16 deg peak to peak at the servo's 120 deg/s rate limit, where BHOSM's
+moved 0.35 deg: a rate-limited oscillation the objective did not see, of the kind the issue
+found in BHOSM's aileron. This study measured it (docs/RUDDER-ACTIVITY.md, on the sets of
+then: the shipped set against one tuned with the rudder in the activity term) and the
+objective now counts the rudder in both terms.
 
-Each tuned row is the controller tuned by the shipped realistic protocol (scripts/tune_all.py's
-two stages: Optuna CMA-ES, the same budget each, training runs 0..n-1 of campaign seed 1000 in
-case2-moderate-real and case1-light-real, the 5 best trials flown on runs 0..n-1 of seed 1001,
-stage 2 with the calm-air term on still-air-real) with one change: the activity term counts the
-rudder too (``tune(activity=ACTIVITY_SURFACES)``). Each stage is kept under build/rudder_activity/
-and reused while its key and start are the same (--retune: tune again). Beside it the shipped set.
-Held-out: runs 0..m-1 of campaign seed 2027 per case (disjoint from training, validation and
-docs/REPRODUCTION.md's seed 2026, checked). Calm air: `still-air-real`'s own run over the metrics
-window. A second table flies the shipped LQR set in calm air with each sensor made ideal in turn,
-to find what drives its rudder. Every row of the first table is the realistic world; the second
-table's rows but its first make a part ideal. --write puts the tables into docs/RUDDER-ACTIVITY.md
-(generated).
+Run now, each tuned row is the controller tuned by the shipped realistic protocol
+(scripts/tune_all.py's two stages: Optuna CMA-ES, the same budget each, training runs 0..n-1 of
+campaign seed 1000 in case2-moderate-real and case1-light-real, the 5 best trials flown on runs
+0..n-1 of seed 1001, stage 2 with the calm-air term on still-air-real) with one change: the
+rudder left out of the activity and calm-air terms (``tune(activity=("aileron", "elevator"))``).
+Each stage is kept under build/rudder_activity/ and reused while its key and start are the same
+(--retune: tune again). Beside it the shipped set. Held-out: runs 0..m-1 of campaign seed 2027
+per case (disjoint from training, validation and docs/REPRODUCTION.md's seed 2026, checked).
+Calm air: `still-air-real`'s own run over the metrics window. A second table flies the shipped
+LQR set in calm air with each sensor made ideal in turn, to find what drives its rudder. Every
+row of the first table is the realistic world; the second table's rows but its first make a
+part ideal. --write puts the tables into docs/RUDDER-ACTIVITY.md (generated).
 """
 
 from __future__ import annotations
@@ -42,6 +44,7 @@ SCENARIO = "case2-moderate-real"
 ALSO = ("case1-light-real",)
 CALM = "still-air-real"
 CASES = ("case1-light-real", "case2-moderate-real", "case1-light-mil-real")
+WITHOUT_RUDDER = ("aileron", "elevator")  # the surfaces of this study's tuning: the rudder left out
 CALM_FIELDS = ("aileron_pp_deg", "rudder_pp_deg", "rms_rudder_rate_dps", "max_rudder_rate_dps", "elevator_pp_deg")
 
 
@@ -73,7 +76,7 @@ def drive_variants() -> list[tuple[str, dict]]:
 def main():
     from aardock.io.scenario import load_scenario
     from aardock.parallel import process_pool
-    from aardock.tuning import ACTIVITY_SURFACES, VALIDATION_SEED_OFFSET, _updates
+    from aardock.tuning import VALIDATION_SEED_OFFSET, _updates
 
     ap = argparse.ArgumentParser()
     study_arguments(ap)
@@ -83,12 +86,12 @@ def main():
     t0 = time.perf_counter()
     kw = dict(train_runs=a.train_runs, train_seed=TRAIN_SEED, workers=a.workers, progress=False,
               also_train_on=list(ALSO), validate_runs=a.validate_runs, validate_top=a.validate_top,
-              activity=ACTIVITY_SURFACES)
+              activity=WITHOUT_RUDDER)
     tag = f"b{a.budget}-t{a.train_runs}-v{a.validate_runs}-{a.validate_top}"
     sets = []
     for c in a.controllers.split(","):
         shipped = load_scenario(f"{SCENARIO}-{c}-tuned").model_dump(exclude_unset=True)["controller"]
-        sets.append((c, "shipped set (activity: aileron + elevator)", shipped, None))
+        sets.append((c, "shipped set (rudder counted)", shipped, None))
         stage2 = CACHE / f"{c}-stage2-{tag}.json"
         first_file = CACHE / f"{c}-stage1-{tag}.json"
         first = json.loads(first_file.read_text()) if first_file.is_file() else None
@@ -101,7 +104,7 @@ def main():
             stage2.write_text(json.dumps(got))
         print(f"{c}: stage 1 J {first['objective']['J']:.4f}; stage 2 J {got['start']['J']:.4f} -> "
               f"{got['objective']['J']:.4f} ({time.perf_counter() - t0:.0f} s)", flush=True)
-        sets.append((c, "tuned with the rudder in the activity term", {"kind": c, **_updates(got["params"])}, got))
+        sets.append((c, "tuned without the rudder (aileron + elevator)", {"kind": c, **_updates(got["params"])}, got))
     rows = []
     with process_pool(a.workers) as pool:
         for c, label, ctrl, r in sets:
@@ -117,14 +120,15 @@ def main():
                 f"{h['rms_rudder_rate_dps']:.1f}")
 
     lines = ["# The rudder in the tuning objective (`scripts/rudder_activity.py`)", "",
-             "Generated; do not edit by hand. The realistic world. The shipped objective's activity term counts the "
-             "aileron and the elevator; here each controller is tuned again by the shipped realistic protocol "
+             "Generated; do not edit by hand. The realistic world. The shipped objective's activity and calm-air "
+             "terms count the aileron, the elevator and the rudder; here each controller is tuned again by the "
+             "shipped realistic protocol "
              f"(scripts/tune_all.py's two stages: Optuna CMA-ES, {a.budget} trials each, training runs "
              f"0..{a.train_runs - 1} of campaign seed {TRAIN_SEED} in {SCENARIO} and {', '.join(ALSO)}, the "
              f"{a.validate_top} best trials flown on runs 0..{a.validate_runs - 1} of seed "
-             f"{TRAIN_SEED + VALIDATION_SEED_OFFSET}, stage 2 with the calm-air term on {CALM}) with the rudder's "
-             "total variation added to the activity term (J's 0.1 mean surface rate then sums aileron, elevator "
-             "and rudder), and flown beside the shipped set. "
+             f"{TRAIN_SEED + VALIDATION_SEED_OFFSET}, stage 2 with the calm-air term on {CALM}) with the rudder "
+             "left out of both terms (J's 0.1 mean surface rate and its calm-air peak to peak then sum aileron "
+             "and elevator), and flown beside the shipped set. "
              f"Held-out: runs 0..{a.eval_runs - 1} of campaign seed {EVAL_SEED} per case (success: R <= 0.3 m "
              "over the metrics window, no divergence, Wilson 95 %; a diverged run counts as infinite R_max; rms "
              "rudder rate: the median over the runs). Calm air: the surfaces over the metrics window (30-100 s) "
@@ -152,7 +156,7 @@ def main():
         f = calm_figures(calm_lqr.with_updates(**upd) if upd else calm_lqr, "lqr")
         lines.append(f"| {label} | {f['rudder_pp_deg']:.2f} | {f['rms_rudder_rate_dps']:.1f} | "
                      f"{f['max_rudder_rate_dps']:.1f} | {f['aileron_pp_deg']:.2f} | {f['elevator_pp_deg']:.2f} |")
-    lines += ["", "The tuned sets (training J with the rudder counted, calm-air figure of the chosen trial):", ""]
+    lines += ["", "The tuned sets (training J without the rudder, calm-air figures of the chosen trial):", ""]
     for c, _label, _, _, r in rows:
         if r is not None:
             lines.append(f"- {c.upper()}: {tuned_set_text(r)}")

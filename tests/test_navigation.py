@@ -129,11 +129,21 @@ def test_the_filter_steps_with_the_controller():
     """The filter runs at the controller's sample: a sensor it corrects with must deliver on its
     steps (latency and period whole samples), named in the error; at half the loop step with the
     same controller rate the filter keeps the step of the controller's sample."""
-    with pytest.raises(ValueError, match=r"sensors.ins_position.delay_s = 0.02 must be a whole number of "
-                       r"the controller's samples \(controller.rate_hz = 25\)"):
+    with pytest.raises(ValueError, match=r"sensors.ins_position.delay_s = 0.02 must be a multiple of the "
+                       r"controller's sample, 0.04 s \(0, 0.04, 0.08, ...\) \(controller.rate_hz = 25; "):
         load_scenario("case1-light-real").with_updates(controller={"rate_hz": 25.0})
+    with pytest.raises(ValueError, match=r"sensors.relative_navigation.rate_hz = 100 must be 50 Hz divided by "
+                       r"1, 2, 3, ..."):
+        load_scenario("case1-light-real").with_updates(sensors={"relative_navigation": {"rate_hz": 100.0}})
+    # the aided velocity integrates the accelerometers over the filter's step: a faster accelerometer
+    # (its delta-v over 10 ms integrated over the 20 ms step) is refused before the run
     from aardock.sim import build
 
+    fast = load_scenario("case1-light-real").with_updates(timing={"dt_s": 0.01},
+                                                         sensors={"imu_accel": {"rate_hz": 100.0}})
+    with pytest.raises(ValueError, match=r"sensors.imu_accel: the aided velocity .* needs the accelerometers at "
+                       r"the filter's step, the controller's sample \(rate_hz = 50\)"):
+        build(fast)
     a, b = (build(load_scenario("case1-light-real").with_updates(timing={"dt_s": dt})) for dt in (0.02, 0.01))
     for w, every in ((a.world, 1), (b.world, 2)):
         assert w.nav_params[0]["every_steps"] == every and w.nav_params[0]["dt_s"] == pytest.approx(0.02)

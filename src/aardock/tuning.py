@@ -420,7 +420,7 @@ def _trial_value(pool, base: Scenario, controller: str, params: dict, training, 
     """J and its parts for one trial's gains, pooled over the training scenarios; ``calm``
     (scenario, settled hose, runs, surface travels in rad, weight) adds the calm-air term of
     step 4, flown on runs 0..runs-1 of the same campaign seed; ``activity``: the surfaces the
-    activity term counts."""
+    activity and calm terms count."""
     rows = [r for scn, hose_state in training
             for r in _evaluate(pool, scn, controller, params, train_seed, train_runs, hose_state, workers)]
     calm_rows, travel, weight = None, None, W_CALM
@@ -558,8 +558,8 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
     whose runs 0..calm_runs-1 (of the training seed, and of the validation seed for validation)
     add the calm-air term to J (step 4), weighted by ``calm_weight`` (the protocol's W_CALM;
     another weight is a study's, e.g. scripts/calm_tradeoff.py). ``activity``: the surfaces
-    (of ACTIVITY_SURFACES) whose total variation the activity term counts, the protocol's ACTIVITY
-    by default. Everything is checked before the first run.
+    (of ACTIVITY_SURFACES) whose total variation the activity term and whose calm-air peak to peak
+    the calm term count, the protocol's ACTIVITY (all three) by default. Everything is checked before the first run.
     """
     import optuna
 
@@ -691,14 +691,16 @@ def tune(scenario: str | Scenario, controller: str, budget: int, train_runs: int
 
 def tuning_key(scenarios, controller: str) -> dict:
     """What decides a tuning besides its budget, runs and seeds: the package version, the scenarios
-    it flies (as dumped) and the tuned scenario's free gains. A tuning kept with this key is reused
-    only while it is unchanged (scripts that keep their tunings; a change of the code that neither
-    the version nor the free gains show needs their ``--retune``)."""
+    it flies (as dumped), the tuned scenario's free gains and the protocol's objective (its surfaces
+    and weights). A tuning kept with this key is reused only while it is unchanged (scripts that
+    keep their tunings; a change of the code that none of these show needs their ``--retune``)."""
     from . import __version__
 
     scns = [load_scenario(s) if isinstance(s, (str, Path)) else s for s in scenarios]
     return {"version": __version__, "scenarios": [s.model_dump_json() for s in scns],
-            "free_gains": [f"{a}.{b}" for a, b in free_gains(scns[0], controller)]}
+            "free_gains": [f"{a}.{b}" for a, b in free_gains(scns[0], controller)],
+            "objective": {"activity": list(ACTIVITY), "W_RMAX": W_RMAX, "W_ACTIVITY": W_ACTIVITY, "W_CALM": W_CALM,
+                          "CALM_PP_REF_RAD": CALM_PP_REF_RAD, "R_CAP_M": R_CAP_M}}
 
 
 def written_params(params: dict) -> dict:

@@ -411,15 +411,17 @@ class Scenario(StrictModel):
             sample = 1.0 / self.controller.rate_hz
             for name in ("ins_position", "ins_velocity", "relative_navigation"):
                 ch = getattr(self.sensors, name)
-                for what, v in (("delay_s", ch.delay_s), ("rate_hz", ch.rate_hz)):
-                    if v is None:
-                        continue
-                    n = v / sample if what == "delay_s" else 1.0 / (v * sample)
-                    if abs(n - round(n)) > 1e-6 or (what == "rate_hz" and round(n) < 1):
-                        raise ValueError(
-                            f"sensors.{name}.{what} = {v:g} must be a whole number of the controller's samples "
-                            f"(controller.rate_hz = {self.controller.rate_hz:g}): navigation.filter = "
-                            f"{self.navigation.filter!r} steps with the controller")
+                why = (f"(controller.rate_hz = {self.controller.rate_hz:g}; navigation.filter = "
+                       f"{self.navigation.filter!r} steps with the controller)")
+                n = ch.delay_s / sample
+                if abs(n - round(n)) > 1e-6:
+                    raise ValueError(f"sensors.{name}.delay_s = {ch.delay_s:g} must be a multiple of the controller's "
+                                     f"sample, {sample:g} s (0, {sample:g}, {2 * sample:g}, ...) {why}")
+                if ch.rate_hz is not None:
+                    n = 1.0 / (ch.rate_hz * sample)
+                    if abs(n - round(n)) > 1e-6 or round(n) < 1:
+                        raise ValueError(f"sensors.{name}.rate_hz = {ch.rate_hz:g} must be "
+                                         f"{self.controller.rate_hz:g} Hz divided by 1, 2, 3, ... {why}")
         if self.controller.gains.drogue_rate == "navigation" and self.navigation.filter != "kalman":
             raise ValueError("controller.gains.drogue_rate = 'navigation' needs navigation.filter = 'kalman' "
                              f"(no sensor measures the drogue's velocity), got {self.navigation.filter!r}")

@@ -73,7 +73,9 @@ from ..compiled import kernel
 from ..receiver.frames import dcm_body_to_ned
 from ..records import Field, dtype_of
 
-HISTORY = 32  # ring of past estimates: the longest latency the filter compensates, in steps
+# ring of past estimates: the longest latency the filter compensates, in filter steps (the
+# controller's samples: the filter steps with the controller, ``navigation_params``)
+HISTORY = 32
 N_ACC = 4  # states of the drogue acceleration model per axis (drogue_acceleration_model)
 
 NAV_PARAMS = dtype_of((
@@ -157,7 +159,9 @@ def navigation_params(scn, loop_dt_s: float, probe_body_m, g_mps2: float) -> np.
             raise ValueError(f"navigation filter: a sensor latency of {r[name]} steps exceeds the "
                              f"{HISTORY - 1} steps it can compensate")
     if nav.velocity_crossover_radps > 0.0:
-        _check_aiding(nav, sen, r, dt_s, steps(sen.imu_accel)[1])
+        acc = sen.imu_accel
+        accel_loop_hold = 1 if acc.rate_hz is None else max(1, int(round(1.0 / (acc.rate_hz * loop_dt_s))))
+        _check_aiding(nav, sen, r, dt_s, accel_loop_hold, every)
     gain = nav.position_crossover_radps * r["position_hold_steps"] * dt_s
     if nav.filter == "kalman" and gain >= 1.0:  # the same first-order step as the velocity's
         raise ValueError(f"navigation.position_crossover_radps = {nav.position_crossover_radps:g} with the INS "
@@ -177,13 +181,14 @@ def navigation_params(scn, loop_dt_s: float, probe_body_m, g_mps2: float) -> np.
     return rec
 
 
-def _check_aiding(nav, sen, r, dt_s: float, accel_hold_steps: int) -> None:
+def _check_aiding(nav, sen, r, dt_s: float, accel_loop_hold: int, every: int) -> None:
     """What the accelerometer-aided velocity assumes, checked before a run: the INS velocity's
     latency within the ring, a discrete correction gain k_v h dt below 1 (at 1 or more the filter
     overshoots every sample: it is a stable first-order lag only below 1), and accelerometers
-    that deliver the specific force of every step, unlagged and current (the propagation
-    integrates each step's sample once: a held, late or lagged one would not integrate back to
-    the velocity)."""
+    whose sample interval is the filter's step (``accel_loop_hold``, in loop steps, equal to
+    ``every``, the loop steps per filter step), unlagged and current: the propagation integrates
+    each filter step's sample once, and a delta-v sample over another interval, a late or a
+    lagged one would not integrate back to the velocity."""
     if r["velocity_delay_steps"] >= HISTORY:
         raise ValueError(f"sensors.ins_velocity.delay_s = {sen.ins_velocity.delay_s:g} s is "
                          f"{r['velocity_delay_steps']} steps: the aided velocity compensates at most "
@@ -194,11 +199,12 @@ def _check_aiding(nav, sen, r, dt_s: float, accel_hold_steps: int) -> None:
                          f"velocity every {r['velocity_hold_steps']} steps of {dt_s:g} s gives a correction "
                          f"gain of {gain:.3g}; it must be < 1 (a lower crossover)")
     acc = sen.imu_accel
-    if acc.delay_s != 0.0 or accel_hold_steps != 1 or any(t != 0.0 for t in acc.lag_s):
+    if acc.delay_s != 0.0 or accel_loop_hold != every or any(t != 0.0 for t in acc.lag_s):
+        rates = f"rate_hz = {1.0 / dt_s:g}" + (" or none" if every == 1 else "")
         raise ValueError("sensors.imu_accel: the aided velocity (navigation.velocity_crossover_radps > 0) needs "
-                         f"the accelerometers every step (rate_hz none or {1.0 / dt_s:g} Hz), with delay_s = 0 "
-                         f"and lag_s = 0, got rate_hz = {acc.rate_hz}, delay_s = {acc.delay_s:g}, lag_s = "
-                         f"{list(acc.lag_s)}")
+                         f"the accelerometers at the filter's step, the controller's sample ({rates}), with "
+                         f"delay_s = 0 and lag_s = 0, got rate_hz = {acc.rate_hz}, delay_s = {acc.delay_s:g}, "
+                         f"lag_s = {list(acc.lag_s)}")
 
 
 def new_navigation_state() -> np.ndarray:
@@ -471,7 +477,7 @@ def drogue_acceleration_model(nav, axis: int, dt: float, tau: float, sigma: floa
 def align_station(p, s, meas, station):
     """Move the pre-contact CG station (y, z) one step towards the drogue as the receiver sees
     it (``Navigation.station_align_tau_s`` says when and why; a no-op at tau = 0). Called at
-    filter step before tracking, with the filter's step p.dt_s.
+    each filter step before tracking, with the filter's step p.dt_s.
 
     The drogue as the receiver sees it is d^ = p^_CG + R^_IB p_bp + r (position estimate,
     probe arm at the measured attitude, measured drogue-minus-probe vector; with docking on, r

@@ -8,14 +8,15 @@ alone: Groves, Principles of GNSS, Inertial, and Multisensor Integrated Navigati
 [rad, a small rotation vector applied to the true quaternion],
 IMU body rates [rad/s], air data [airspeed m/s, alpha rad, beta rad], relative navigation to
 the drogue [m, NED] and the IMU's accelerometers [specific force, body axes, m/s^2]. The true
-specific force of step k is the inertial acceleration over the step less gravity, resolved in
-the body axes of step k,
+specific force of step k is the inertial acceleration over the accelerometers' sample interval
+(h = their hold_steps steps) less gravity, resolved in the body axes of step k,
 
-    f_k = C_k^T ((v_k - v_(k-1)) / dt - g),   g = [0, 0, g] (NED),
+    f_k = C_k^T ((v_k - v_(k-h)) / (h dt) - g),   g = [0, 0, g] (NED),
 
 the velocity increment an integrating (delta-v) accelerometer reports over its sample interval
 (Groves 2013, sec. 4.1: the IMU outputs specific-force increments; the attitude's turn within
-one step, sculling, is left out), so that v_(k-1) + dt (C_k f_k + g) is v_k exactly. Each
+one interval, sculling, is left out), so that v_(k-h) + h dt (C_k f_k + g) is v_k exactly (at
+the realistic 50 Hz and dt = 0.02 s, h = 1: over the step). Each
 sensor's output is
 
     y_k = s_f(t_k - delay) + bias + b_k + (sigma + kappa r) n_k,   n_k ~ N(0, 1),
@@ -84,6 +85,8 @@ SENSOR_PARAMS = dtype_of((
 def sensor_params(scn, dt_s: float, g_mps2: float, noise_every: int = 1) -> np.ndarray:
     """The sensor record from the scenario's ``sensors`` section (see config.Sensors);
     ``noise_every``: loop steps per row of the noise table (the module docstring)."""
+    if isinstance(noise_every, bool) or not isinstance(noise_every, int) or noise_every < 1:
+        raise ValueError(f"noise_every = {noise_every!r} must be an integer >= 1 (loop steps per controller sample)")
     rec = np.zeros(1, SENSOR_PARAMS)
     r = rec[0]
     r["dt_s"] = dt_s
@@ -135,8 +138,10 @@ def sensor_noise(rec: np.ndarray, n_rows: int, seed: int) -> np.ndarray:
 
 
 def ring_size(rec: np.ndarray) -> int:
-    """Rows of the truth ring buffer: the longest delay plus one."""
-    return int(rec[0]["delay_steps"].max()) + 1
+    """Rows of the truth ring buffer: the longest delay plus one, and at least the accelerometers'
+    sample interval (the raw velocity their specific force differences against)."""
+    r = rec[0]
+    return max(int(r["delay_steps"].max()) + 1, int(r["hold_steps"][ACCEL]))
 
 
 @kernel
@@ -167,13 +172,19 @@ def store_truth(p, ring, k, x, airspeed, alpha, beta, drogue_rel):
     row[3] = _lagged(p, prev[3], 3, vn, first)
     row[4] = _lagged(p, prev[4], 4, ve, first)
     row[5] = _lagged(p, prev[5], 5, vd, first)
-    # specific force over the step (module docstring); step 0 starts in steady flight, a = 0
+    # specific force over the accelerometers' sample interval (module docstring; the raw velocity
+    # of step k - h is read before row k is written, so a ring of h rows holds it); step 0
+    # starts in steady flight, a = 0
     if first:
         an, ae, ad = 0.0, 0.0, 0.0
     else:
-        an = (vn - prev[_RAW_VELOCITY]) / p.dt_s
-        ae = (ve - prev[_RAW_VELOCITY + 1]) / p.dt_s
-        ad = (vd - prev[_RAW_VELOCITY + 2]) / p.dt_s
+        h = p.hold_steps[ACCEL]
+        j = k - h if k >= h else 0
+        old = ring[j % n]
+        span = (k - j) * p.dt_s
+        an = (vn - old[_RAW_VELOCITY]) / span
+        ae = (ve - old[_RAW_VELOCITY + 1]) / span
+        ad = (vd - old[_RAW_VELOCITY + 2]) / span
     ad -= p.g_mps2
     row[_RAW_VELOCITY], row[_RAW_VELOCITY + 1], row[_RAW_VELOCITY + 2] = vn, ve, vd
     fx = (q0 * q0 + q1 * q1 - q2 * q2 - q3 * q3) * an + 2.0 * (q1 * q2 + q0 * q3) * ae + 2.0 * (q1 * q3 - q0 * q2) * ad

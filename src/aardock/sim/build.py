@@ -303,6 +303,7 @@ def _idle_sensing():
 
     sp = np.zeros(1, SENSOR_PARAMS)
     sp[0]["hold_steps"] = 1
+    sp[0]["noise_every"] = 1
     return sp, np.zeros((1, N_TRUTH)), np.zeros((1, N_NOISE_COLUMNS)), np.zeros(1, MEASUREMENT)
 
 
