@@ -342,6 +342,10 @@ def targets_section(cmp: dict) -> list[str]:
           "further, through sideslip as well as bank, where BHOSM's cascade turns only through bank "
           "(beta_k* = 0, the paper's), behind the roll loop; BHOSM tuned with sideslip pointing docks more "
           "case-2 runs there, far fewer than LQR."
+          + (" Of these, " + ", ".join(f"`docs/{d}`" for d in EARLIER_SET_STUDIES) + " were measured on the "
+             "tuned sets shipped before the objective counted the rudder and eq 12's probe-arm time constant was "
+             "free (each says so at its top): what they measure is what those sets did, and each script's "
+             "--write measures it again with the sets judged above." if EARLIER_SET_STUDIES else "")
           + (f" In the paper's world, with every actuator, sensor and delay ideal, the tuned BHOSM docks "
              f"{rate(ref)} of `case2-moderate` runs (table above): the case-2 realistic target of "
              f"{SUCCESS_TARGETS[1][1]:.0%} is above what the method reaches there with nothing imperfect."
@@ -482,6 +486,13 @@ def ablation_section(ablation) -> list[str]:
           "limits belong to the controller work; here the controllers are as the paper's world "
           "tuned them.", ""]
     return L
+
+
+# the study documents generated with the tuned sets of before the rudder was counted (not yet
+# regenerated with today's: each carries a note at its top saying so)
+EARLIER_SET_STUDIES = ("AIDED-VELOCITY.md", "CALM-TRADEOFF.md", "DROGUE-ACCELERATION.md", "LATERAL-TRACKING.md",
+                       "LIMITS-RETUNED.md", "LIMIT-CYCLE.md", "RUDDER-ACTIVITY.md", "STATION-ALIGNMENT.md",
+                       "TUNING-BUDGET.md")
 
 
 def main():
