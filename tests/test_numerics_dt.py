@@ -10,9 +10,9 @@ those gains not being FLC's: its tuned set is held to the tolerance below.)
 
 The tuned sets of the paper's world (``case2-moderate-<controller>-tuned``, every controller)
 are held to the same R_max tolerance and, stated with it, to a success count (R_max <= R0 and
-no divergence) that differs by at most one of the six runs between the steps. Measured: median
-relative R_max difference BHOSM 1.8 %, FLC 3.4 %, LQR 0.4 %, ADRC 4.0 %; the success counts
-equal for each.
+no divergence) that differs by at most one of the six runs between the steps. Measured with the
+sets tuned with the rudder counted: median relative R_max difference BHOSM 2.3 %, FLC 3.4 %,
+LQR 0.5 %, ADRC 2.9 % (the sets before: 1.8, 3.4, 0.4, 4.0 %); the success counts equal for each.
 
 The realistic tuned sets (``case2-moderate-real-<controller>-tuned``) are held to the same two
 tolerances in ``case1-light-real`` and ``case2-moderate-real``. Their controller samples at
@@ -20,6 +20,8 @@ tolerances in ``case1-light-real`` and ``case2-moderate-real``. Their controller
 noise table (``sensing.navigation``, ``sensing.sensors``): halving dt refines the plant, the
 hose, the flows and the servos, not the controller's system. (Before the filter stepped with
 the controller it ran at every step, so this comparison flew another system and was not made.)
+Measured: median relative R_max difference BHOSM 0.4 %, FLC 0.3 %, LQR 0.3 %, ADRC 0.3 %
+(largest single run 1.4 %); the success counts equal for each (3, 3, 2 and 0 of the six).
 """
 
 from __future__ import annotations
