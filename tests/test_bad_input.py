@@ -378,7 +378,7 @@ BAD_LINES = [
     ("sideslip-pointing-beyond-one", ["run", "{d}/pointing.toml", "--out", "{d}/o6"],
      ["pointing.toml is invalid", "sideslip_pointing"], 2),
     ("aided-velocity-held-accelerometers", ["run", "{d}/aidedheld.toml", "--out", "{d}/o6"],
-     ["aidedheld.toml is invalid", "sensors.imu_accel", "every step", "rate_hz = 25.0"], 2),
+     ["aidedheld.toml is invalid", "sensors.imu_accel", "at the filter's step", "rate_hz = 25.0"], 2),
     ("aided-velocity-gain-too-high", ["run", "{d}/aidedgain.toml", "--out", "{d}/o6"],
      ["aidedgain.toml is invalid", "velocity_crossover_radps = 10", "correction gain of 10", "must be < 1"], 2),
     ("position-filter-gain-too-high", ["run", "{d}/posgain.toml", "--out", "{d}/o6"],

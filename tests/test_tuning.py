@@ -494,7 +494,7 @@ def test_adrc_tunes_its_loop_bandwidths_not_only_the_observer_ratio():
     g = scn.controller.gains
     keys = free_gains(scn, "adrc")
     assert [f for _, f in keys] == ["wc_vk", "wc1", "wc2", "wc3", "wc4", "wo_ratio", "ref_order",
-                                       "drogue_rate_weight"]
+                                       "drogue_rate_weight", "probe_arm_tau_s"]
     assert _bounds(scn, "adrc", "wc4")[0] == g.H4 and _bounds(scn, "adrc", "wc_vk")[0] == g.H_vk
     assert _bounds(scn.with_updates(controller={"adrc": {"wc2": 3.0}}), "adrc", "wc2")[0] == 3.0
 
