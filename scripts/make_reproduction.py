@@ -321,6 +321,13 @@ def targets_section(cmp: dict) -> list[str]:
                  f"(largest {m['max_rudder_rate_dps']:.0f} deg/s), against BHOSM's {calm_b['rudder_pp_deg']:.2f} deg "
                  f"at {rb:.1f} deg/s: its results above come with that rudder.")
     ref = cmp.get(("paper", "case2-moderate", "bhosm"))
+
+    def bhosm_below(c):
+        """Is BHOSM's success below controller c's in some realistic scenario (intervals disjoint)?"""
+        return any(world == "realistic" and k == c and get(sname, "bhosm") is not None
+                   and get(sname, "bhosm")["wilson95"][1] < s["wilson95"][0]
+                   for (world, sname, k), s in cmp.items() if sname != "calm")
+
     L += ["", "What limits them is measured elsewhere: `docs/REALISTIC-LIMITS.md` makes each imperfection "
           "of the realistic world ideal in turn under the realistic tuned BHOSM set (docking and the "
           "calm-air aileron alike) and measures the calm-air noise floor of the INS velocity, "
@@ -335,13 +342,15 @@ def targets_section(cmp: dict) -> list[str]:
           "acceleration fed forward with and without the relative navigation's noise and flies the "
           "navigation filter's estimates of it (a variant, not shipped), `docs/CALM-TRADEOFF.md` tunes "
           "BHOSM with more weight on calm air, `docs/TUNING-BUDGET.md` tunes BHOSM with four "
-          "times the budget, `docs/RUDDER-ACTIVITY.md` tunes LQR and BHOSM with the rudder counted in the "
-          "activity term, and `docs/ABLATIONS.md`'s last table reverts each earlier departure on the "
-          "realistic tuned sets. Where BHOSM is below LQR (the list above), "
-          "`docs/LATERAL-TRACKING.md` measures where they differ: LQR's probe follows the drogue sideways sooner and "
-          "further, through sideslip as well as bank, where BHOSM's cascade turns only through bank "
-          "(beta_k* = 0, the paper's), behind the roll loop; BHOSM tuned with sideslip pointing docks more "
-          "case-2 runs there, far fewer than LQR."
+          "times the budget, `docs/RUDDER-ACTIVITY.md` measures the LQR set tuned before the rudder was "
+          "counted (its calm-air rudder at the servo's rate limit, driven by the relative navigation's noise: "
+          "the reason the objective counts it), and `docs/ABLATIONS.md`'s last table reverts each earlier "
+          "departure on the realistic tuned sets."
+          + (" Where BHOSM is below LQR (the list above), "
+             "`docs/LATERAL-TRACKING.md` measures where they differ: LQR's probe follows the drogue sideways sooner "
+             "and further, through sideslip as well as bank, where BHOSM's cascade turns only through bank "
+             "(beta_k* = 0, the paper's), behind the roll loop; BHOSM tuned with sideslip pointing docks more "
+             "case-2 runs there, far fewer than LQR." if bhosm_below("lqr") else "")
           + (" Of these, " + ", ".join(f"`docs/{d}`" for d in EARLIER_SET_STUDIES) + " were measured on the "
              "tuned sets shipped before the objective counted the rudder and eq 12's probe-arm time constant was "
              "free (each says so at its top): what they measure is what those sets did, and each script's "
