@@ -13,7 +13,8 @@ the crossover (sensing.navigation). The realistic world flies it (``[navigation]
 velocity_crossover_radps`` = 1 rad/s in the ``*-real`` scenarios); this script measures what it
 changes against the velocity as the INS measures it (crossover 0, the realistic world before it).
 
-BHOSM and LQR (the method under test and the baseline that leads the realistic world) are tuned
+BHOSM and LQR (the method under test and the baseline that led the realistic world before the
+rudder was counted) are tuned
 for the velocity as measured by the shipped realistic protocol: the two stages of
 scripts/tune_all.py (``two_stages``: stage 1 without the calm-air term from the scenario's gains,
 stage 2 with it from stage 1's gains; the same budget, training runs 0..n-1 of campaign seed 1000
@@ -131,8 +132,8 @@ def main():
              f"accelerometer-aided CG velocity (crossover {kv:g} rad/s; the IMU's accelerometers as the sensor "
              "file cites them: 25 micro-g bias, 50 Hz, an assumed 100 micro-g white noise). Here it is "
              "compared with the CG velocity as the INS measures it (crossover 0, the realistic world before "
-             "the aiding). BHOSM and LQR (the method under test and the baseline that leads the realistic "
-             "world): the shipped sets (tuned for the aided velocity), the same sets with the velocity as "
+             "the aiding). BHOSM and LQR (the method under test and the baseline that led the realistic "
+             "world before the rudder was counted): the shipped sets (tuned for the aided velocity), the same sets with the velocity as "
              "measured, and sets tuned for the velocity as measured by the shipped realistic protocol "
              f"(scripts/tune_all.py's two stages: Optuna CMA-ES, {a.budget} trials each, training runs "
              f"0..{a.train_runs - 1} of campaign seed {TRAIN_SEED} in {SCENARIO} and {', '.join(ALSO)}, the "

@@ -4,7 +4,8 @@
         [--validate-runs 40] [--eval-runs 200] [--diag-runs 100] [--workers 2] [--write] [--retune]
 
 Why: in case2-moderate-real the realistic BHOSM misses the drogue sideways (docs/REALISTIC-LIMITS.md:
-the drogue's lateral acceleration is twice the receiver's), while LQR docks most runs. The first
+the drogue's lateral acceleration is twice the receiver's), while LQR, tuned before the
+objective counted the rudder, docked most runs. The first
 section measures, for each shipped realistic set (turbulence seeds 6000.., full logs), where the
 largest miss lies (lateral or vertical), how far and how late the probe follows the drogue's
 lateral motion (the ratio of their standard deviations; the lag of the peak of their cross-

@@ -1,7 +1,8 @@
 """What limits BHOSM in case 2 of the realistic world, with the gains retuned (issue 10): the
 fair tuning protocol run again on case2-moderate-real alone, in the realistic world and with one
 part of it made ideal (the sensors, the actuators), then each tuned set judged on held-out runs;
-and LQR, which leads the realistic world, tuned the same way with the sensors as cited and ideal,
+and LQR (the baseline that led the realistic world with the sets tuned before the rudder was
+counted), tuned the same way with the sensors as cited and ideal,
 to tell what the sensors cost each.
 
     PYTHONPATH=src python scripts/limits_retuned.py [--budget 120] [--train-runs 40] \\
@@ -57,7 +58,7 @@ WORLDS = (
     # noise buy back what its absence is worth?
     (SMOOTHER, {"navigation": {"drogue_accel_psd": 0.1}}),
 )
-# the baseline that leads the realistic world (docs/REPRODUCTION.md section 9), tuned the same way
+# the baseline that led the realistic world before the rudder was counted, tuned the same way
 # in the first two worlds: what the sensors cost it beside what they cost BHOSM
 BASELINE = "lqr"
 BASELINE_WORLDS = WORLDS[:2]
@@ -173,7 +174,7 @@ def main():
         lines.append(f"- {label}: {gains_text(tuned['params'])}")
     B = BASELINE.upper()
     lines += ["", f"## What the sensors cost BHOSM and {B}", "",
-              f"{B}, the baseline that leads the realistic world (docs/REPRODUCTION.md section 9), tuned by the "
+              f"{B}, the baseline that led the realistic world before the objective counted the rudder, tuned by the "
               "same procedure (the same budget, training runs and objective, case 2 alone, from its scenario's "
               "gains) in the realistic world and with every sensor ideal, and flown on the same held-out runs. "
               "BHOSM's rows are those above. A controller that loses more between the two rows is the one the "

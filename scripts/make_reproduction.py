@@ -694,8 +694,9 @@ def main():
         "- **Gains.** H3 = 4 (Table 1: 3) for a slightly faster attitude loop, and the BHOSM "
         "super-twisting constant L = 1.5 (Table 1: 1); all other loop, observer and TD gains are "
         "Table 1's, except Gamma2 and r1 above.",
-        "- **Eq 12.** The rotated probe arm R_I/B p_bp in the CG command is low-passed (2 s); with "
-        "the instantaneous attitude every roll moves the command through the 7.5 m arm.",
+        "- **Eq 12.** The rotated probe arm R_I/B p_bp in the CG command is low-passed (2 s in the "
+        "scenarios; each tuned set of section 9 has its own time constant, a free gain of the tuning); "
+        "with the instantaneous attitude every roll moves the command through the 7.5 m arm.",
         "- **Each departure measured.** `docs/ABLATIONS.md` (`scripts/ablate_departures.py`) reverts "
         "each of the above to the paper's choice, one at a time, over 100 seeds of both cases and in "
         "calm air, with the verdict for each (paired sign test on R_max).",

@@ -43,9 +43,13 @@ Procedure (the same for every controller, in code so that nobody tunes one by ha
    - BHOSM, FLC and ADRC: the time constant of eq 12's probe-arm low-pass, ``probe_arm_tau_s``
      (our departure, 2 s in the starting scenarios; 0, the arm held at its first value, is a
      variant outside the log range). It was fixed at 2 s until the realistic ablation on the
-     tuned sets (docs/ABLATIONS.md) found the low-pass better than the arm held or unfiltered
-     for each of the three, on sets that had been tuned with it: a fair comparison lets each
-     controller's tuning choose it.
+     tuned sets of then (docs/ABLATIONS.md, 100 seeds) found the low-pass better than the arm
+     held for each of the three and better than the unfiltered arm for FLC and ADRC (for BHOSM
+     in case 1, even in case 2), on sets that had been tuned with it: a fair comparison lets each
+     controller's tuning choose it. On the sets tuned so (BHOSM 9.8 s, FLC 1.1 s, ADRC 2.9 s)
+     the arm held is still worse for each, the unfiltered arm still worse for FLC (91 and 90 of
+     100 seeds worse) and ADRC in case 1 (67 of 100), and for BHOSM not significantly different
+     (44 worse / 54 better, 40 / 59).
 
    The Gamma of an observer with a boundary layer (``observer_bw`` > 0; in the shipped cases
    the flight-path and attitude observers, 40 rad/s) is not free, and this is a choice of
