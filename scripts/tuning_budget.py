@@ -13,7 +13,8 @@ budget, twice it, ..., the whole) is flown on held-out runs:
 - **realistic**: BHOSM in `case2-moderate-real` alone by docs/LIMITS-RETUNED.md's protocol (120
   trials, training runs 0..39 of seed 1000, no calm-air term, no validation: the tuning that asks
   what limits docking in case 2);
-- **realistic-lqr** (only when asked for): LQR, the baseline that led the realistic world before the rudder was counted, by
+- **realistic-lqr** (only when asked for): LQR, the baseline that led the realistic world before
+  the rudder was counted, by
   the same protocol.
 
 CMA-ES does not know its budget (Optuna's sampler draws the same trials whatever n_trials is), so
