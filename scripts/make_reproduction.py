@@ -320,6 +320,25 @@ def targets_section(cmp: dict) -> list[str]:
                  f"the tuning objective counts it: {m['rudder_pp_deg']:.2f} deg peak to peak at {rc:.1f} deg/s rms "
                  f"(largest {m['max_rudder_rate_dps']:.0f} deg/s), against BHOSM's {calm_b['rudder_pp_deg']:.2f} deg "
                  f"at {rb:.1f} deg/s: its results above come with that rudder.")
+    # where no controller docks, "no difference shown" tests nothing: say so
+    for sname in sorted({k[1] for k in cmp if k[0] == "realistic" and k[1] != "calm"}):
+        cells = [s for (world, name, _), s in cmp.items() if world == "realistic" and name == sname]
+        best = max(s["successes"] for s in cells)
+        if best <= 0.01 * min(s["runs"] for s in cells):
+            L.append(f"- `{sname}`: no controller docks more than {best} of {cells[0]['runs']} runs, so the "
+                     "comparison there has no power: it says that none of them docks, not which law is better.")
+    L += ["", "With the sets tuned before the objective counted the rudder (the previous version of this "
+          "section, same held-out runs), LQR led `case2-moderate-real` (0.686 against BHOSM's 0.036) and "
+          "`case1-light-mil-real` (0.818 against 0.124), with its calm-air rudder at the servo's 120 deg/s rate "
+          "limit (16.19 deg peak to peak, 48.1 deg/s rms; `docs/RUDDER-ACTIVITY.md` traces it to the relative "
+          "navigation's noise in LQR's probe-error feedback). Counting the rudder in the activity and calm-air "
+          "terms took both leads and that rudder. The objective now has every controller trade docking in the "
+          "moderate cases for calm air and quiet surfaces: the realistic BHOSM set docks no case-2 run even "
+          "in the paper's world (`docs/REALISTIC-LIMITS.md`'s last table), where the paper-world set docks "
+          "most. What limits docking in case 2 for gains tuned for it alone, without the calm-air term, is "
+          "`docs/LIMITS-RETUNED.md`'s question. The two-stage tuning starts stage 2 from stage 1's gains, so "
+          "a gain can end up to 16 times from the scenario's value (x1/4 to x4 in each stage; BHOSM's eq-12 "
+          "time constant 9.8 s from 2 s), the same for every controller."]
     ref = cmp.get(("paper", "case2-moderate", "bhosm"))
 
     def bhosm_below(c):
@@ -351,10 +370,10 @@ def targets_section(cmp: dict) -> list[str]:
              "and further, through sideslip as well as bank, where BHOSM's cascade turns only through bank "
              "(beta_k* = 0, the paper's), behind the roll loop; BHOSM tuned with sideslip pointing docks more "
              "case-2 runs there, far fewer than LQR." if bhosm_below("lqr") else "")
-          + (" Of these, " + ", ".join(f"`docs/{d}`" for d in EARLIER_SET_STUDIES) + " were measured on the "
-             "tuned sets shipped before the objective counted the rudder and eq 12's probe-arm time constant was "
-             "free (each says so at its top): what they measure is what those sets did, and each script's "
-             "--write measures it again with the sets judged above." if EARLIER_SET_STUDIES else "")
+          + " Some of these studies were measured on the tuned sets shipped before the objective counted the "
+          "rudder and eq 12's probe-arm time constant was free, and each of those says so at its top: what it "
+          "measures is what those sets did, and its script's --write measures it again with the sets judged "
+          "above."
           + (f" In the paper's world, with every actuator, sensor and delay ideal, the tuned BHOSM docks "
              f"{rate(ref)} of `case2-moderate` runs (table above): the case-2 realistic target of "
              f"{SUCCESS_TARGETS[1][1]:.0%} is above what the method reaches there with nothing imperfect."
@@ -495,13 +514,6 @@ def ablation_section(ablation) -> list[str]:
           "limits belong to the controller work; here the controllers are as the paper's world "
           "tuned them.", ""]
     return L
-
-
-# the study documents generated with the tuned sets of before the rudder was counted (not yet
-# regenerated with today's: each carries a note at its top saying so)
-EARLIER_SET_STUDIES = ("AIDED-VELOCITY.md", "CALM-TRADEOFF.md", "DROGUE-ACCELERATION.md", "LATERAL-TRACKING.md",
-                       "LIMITS-RETUNED.md", "LIMIT-CYCLE.md", "RUDDER-ACTIVITY.md", "STATION-ALIGNMENT.md",
-                       "TUNING-BUDGET.md")
 
 
 def main():
