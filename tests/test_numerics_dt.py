@@ -61,43 +61,26 @@ def test_result_does_not_depend_on_the_step(controller):
     assert np.median(rel) <= 0.10, rel
 
 
-def _tuned_run(case, controller, seed, dt):
-    tuned = load_scenario(f"case2-moderate-{controller}-tuned").model_dump(exclude_unset=True)["controller"]
+def _tuned_run(world, case, controller, seed, dt):
+    """R_max and success of the world's tuned set (``world``: "" for the paper's, "-real") flown in
+    case at step dt over the frozen gust field of seed; the controller keeps its own rate."""
+    tuned = load_scenario(f"case2-moderate{world}-{controller}-tuned").model_dump(exclude_unset=True)["controller"]
     scn = load_scenario(case).with_updates(controller=tuned).with_updates(
         timing={"dt_s": dt}, flows={"gust_spacing_m": 2.0, "seed": seed})
+    if world:
+        assert scn.control_every == round(0.02 / dt)  # the controller's 50 Hz at either step
     m = metrics_of(simulate(scn, controller, log=False))
     return m["R_max_m"], (not m["diverged"]) and m["R_max_m"] <= 0.3
 
 
+@pytest.mark.parametrize("world", ["", "-real"])
 @pytest.mark.parametrize("controller", ["bhosm", "flc", "lqr", "adrc"])
-def test_tuned_sets_do_not_depend_on_the_step(controller):
+def test_tuned_sets_do_not_depend_on_the_step(world, controller):
     rel, ok = [], {0.02: 0, 0.01: 0}
-    for case in ("case1-light", "case2-moderate"):
+    for case in (f"case1-light{world}", f"case2-moderate{world}"):
         for seed in (1, 2, 3):
-            (r2, s2), (r1, s1) = _tuned_run(case, controller, seed, 0.02), _tuned_run(case, controller, seed, 0.01)
-            rel.append(abs(r1 - r2) / r2)
-            ok[0.02] += s2
-            ok[0.01] += s1
-    assert np.median(rel) <= 0.10, rel
-    assert abs(ok[0.02] - ok[0.01]) <= 1, ok
-
-
-def _tuned_real_run(case, controller, seed, dt):
-    tuned = load_scenario(f"case2-moderate-real-{controller}-tuned").model_dump(exclude_unset=True)["controller"]
-    scn = load_scenario(case).with_updates(controller=tuned).with_updates(
-        timing={"dt_s": dt}, flows={"gust_spacing_m": 2.0, "seed": seed})
-    assert scn.control_every == round(0.02 / dt)  # the controller's 50 Hz at either step
-    m = metrics_of(simulate(scn, controller, log=False))
-    return m["R_max_m"], (not m["diverged"]) and m["R_max_m"] <= 0.3
-
-
-@pytest.mark.parametrize("controller", ["bhosm", "flc", "lqr", "adrc"])
-def test_realistic_tuned_sets_do_not_depend_on_the_step(controller):
-    rel, ok = [], {0.02: 0, 0.01: 0}
-    for case in ("case1-light-real", "case2-moderate-real"):
-        for seed in (1, 2, 3):
-            (r2, s2), (r1, s1) = (_tuned_real_run(case, controller, seed, 0.02),
-                                  _tuned_real_run(case, controller, seed, 0.01))
+            (r2, s2), (r1, s1) = (_tuned_run(world, case, controller, seed, 0.02),
+                                  _tuned_run(world, case, controller, seed, 0.01))
             rel.append(abs(r1 - r2) / r2)
             ok[0.02] += s2
             ok[0.01] += s1
