@@ -6,8 +6,9 @@ forward (issue 10).
 
 Why: docs/LIMITS-RETUNED.md found (with the objective before the rudder was counted) that BHOSM
 tuned again for case2-moderate-real docks 128 of 200 held-out runs without the relative
-navigation's noise and 7 with it, the rest of the realistic world as cited. The set tuned without the noise feeds the drogue's acceleration forward
-(ref_order = 1); every realistic set tuned with the noise does not (ref_order = 0). This script
+navigation's noise and 7 with it, the rest of the realistic world as cited. The set tuned
+without the noise feeds the drogue's acceleration forward (ref_order = 1); every realistic set
+tuned with the noise does not (ref_order = 0). This script
 measures whether that is the path the noise takes, and whether a better acceleration estimate
 buys it back:
 
