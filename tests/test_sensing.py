@@ -249,3 +249,39 @@ def test_the_accelerometers_draw_from_a_stream_of_their_own():
     steps[0] = 0.0  # the walk starts at 0
     walk = np.cumsum(steps, axis=0) * 1e-4 * np.sqrt(0.02)
     np.testing.assert_allclose(b[:, i:i + 3], unit * 1e-3 + walk, rtol=0, atol=1e-15)
+
+
+def test_the_accelerometers_report_the_velocity_increment_over_their_own_sample():
+    """At dt = 0.01 s with 50 Hz accelerometers (a sample every h = 2 steps) the specific force
+    of a sample is the increment over those two steps: v_(k-2) + 2 dt (C_k f_k + g) = v_k on a
+    turning, climbing trajectory (the aided velocity integrates it over the filter's 20 ms step);
+    the increment over the last step alone would miss it by the velocity's curvature."""
+    from aardock.receiver.frames import dcm_body_to_ned, quat_from_euler
+    from aardock.sensing.sensors import ring_size
+
+    dt, g = 0.01, 9.80665
+    scn = _scn(imu_accel={"rate_hz": 50.0}).with_updates(timing={"dt_s": dt})
+    sp = sensor_params(scn, dt, g)
+    assert sp[0]["hold_steps"][6] == 2
+    noise = sensor_noise(sp, 1, scn.flows.seed)
+    ring = np.zeros((ring_size(sp), N_TRUTH))
+    meas = np.zeros(1, MEASUREMENT)
+    n = 400
+    t = np.arange(n) * dt
+    v = np.stack([200.0 + 2.0 * np.sin(0.7 * t), 15.0 * np.sin(0.9 * t), -3.0 * np.cos(1.1 * t)], axis=1)
+    x, C = np.zeros(13), np.zeros((3, 3))
+    worst, last_step = 0.0, 0.0
+    for k in range(n):
+        quat_from_euler(0.5 * np.sin(0.9 * t[k]), 0.05, 0.3 * t[k] / 30, x[6:10])
+        dcm_body_to_ned(x[6:10], C)
+        x[3:6] = C.T @ v[k]
+        store_truth(sp[0], ring, k, x, 200.0, 0.01, 0.0, np.zeros(3))
+        sense(sp[0], ring, k, t[k], noise, meas[0])
+        if k >= 2 and k % 2 == 0:
+            a = C @ meas[0]["specific_force_body"] + np.array([0.0, 0.0, g])
+            worst = max(worst, float(np.max(np.abs(v[k - 2] + 2 * dt * a - v[k]))))
+            # the one-step increment (v_k - v_(k-1)) / dt integrated over the two steps misses by
+            # the second difference of the velocity
+            last_step = max(last_step, float(np.max(np.abs(v[k] - 2 * v[k - 1] + v[k - 2]))))
+    assert worst < 1e-9
+    assert last_step > 1e-4  # a miss the check above would have seen
