@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from pathlib import Path
 
@@ -90,9 +89,9 @@ def tuned_set_text(r: dict) -> str:
     """A two-stage tuning's chosen set for a study's document: its training J and success rate,
     calm-air figure and validation J, then its gains."""
     o = r["objective"]
-    calm = " + ".join(f"{k[len('calm_'):-len('_pp_rad')]} {math.degrees(v):.2f}" for k, v in o.items()
-                     if k.startswith("calm_") and k.endswith("_pp_rad") and k != "calm_pp_rad")
-    return (f"training J {o['J']:.4f} (S = {o['success_rate']:.3f}, calm p-p {calm} deg), validation J "
+    from aardock.tuning import calm_pp_text
+
+    return (f"training J {o['J']:.4f} (S = {o['success_rate']:.3f}, calm p-p {calm_pp_text(o)} deg), validation J "
             f"{validation_J(r):.4f}; "
             f"{gains_text(r['params'])}")
 

@@ -712,14 +712,16 @@ def written_params(params: dict) -> dict:
     return {k: v if isinstance(v, (int, str)) else float(f"{v:.6g}") for k, v in params.items()}
 
 
+def calm_pp_text(parts: dict) -> str:
+    """The calm-air peak to peak of each counted surface in J's parts, in degrees, e.g. 'aileron
+    0.70 + rudder 1.20' (empty without the calm term)."""
+    return " + ".join(f"{k[len('calm_'):-len('_pp_rad')]} {math.degrees(v):.2f}" for k, v in parts.items()
+                      if k.startswith("calm_") and k.endswith("_pp_rad") and k != "calm_pp_rad")
+
+
 def _calm_text(parts: dict) -> str:
-    """The calm-air peak to peak of each counted surface, e.g. ', calm p-p aileron 0.70 + rudder
-    1.20 deg'."""
-    each = [(k[len("calm_"):-len("_pp_rad")], v) for k, v in parts.items()
-            if k.startswith("calm_") and k.endswith("_pp_rad") and k != "calm_pp_rad"]
-    if not each:
-        return ""
-    return ", calm p-p " + " + ".join(f"{name} {math.degrees(v):.2f}" for name, v in each) + " deg"
+    each = calm_pp_text(parts)
+    return f", calm p-p {each} deg" if each else ""
 
 
 def _activity_text(result: dict) -> str:

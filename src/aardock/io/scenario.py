@@ -409,10 +409,10 @@ class Scenario(StrictModel):
             # the filter steps with the controller's sample (sensing.navigation): the samples it
             # detects must arrive on its steps
             sample = 1.0 / self.controller.rate_hz
+            why = (f"(controller.rate_hz = {self.controller.rate_hz:g}; navigation.filter = "
+                   f"{self.navigation.filter!r} steps with the controller)")
             for name in ("ins_position", "ins_velocity", "relative_navigation"):
                 ch = getattr(self.sensors, name)
-                why = (f"(controller.rate_hz = {self.controller.rate_hz:g}; navigation.filter = "
-                       f"{self.navigation.filter!r} steps with the controller)")
                 n = ch.delay_s / sample
                 if abs(n - round(n)) > 1e-6:
                     raise ValueError(f"sensors.{name}.delay_s = {ch.delay_s:g} must be a multiple of the controller's "
