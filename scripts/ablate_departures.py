@@ -70,7 +70,11 @@ REAL_VARIANTS = (
 )
 # each earlier departure reverted on the tuned sets, in the realistic world (BHOSM and FLC fly the
 # super-twisting observers and the model-based derivatives; ADRC shares only the eq-12 arm)
-REAL_DEPARTURES = tuple((f"tuned, {lab}", upd) for lab, _, upd in DEPARTURES[1:])
+# (the observers' substeps were removed from the realistic world by this ablation's verdict on the
+# sets tuned with them: their row adds them back, as the paper world's base has them)
+_REMOVED_IN_REAL = {"observer not substepped": ("+ observers substepped", {"observer_substeps": 10})}
+REAL_DEPARTURES = tuple((f"tuned, {_REMOVED_IN_REAL.get(lab, (lab, upd))[0]}", _REMOVED_IN_REAL.get(lab, (lab, upd))[1])
+                        for lab, _, upd in DEPARTURES[1:])
 _ARM = ("tuned, eq-12 arm not low-passed", "tuned, eq-12 arm held (tau = 0)")
 # the drogue-command source is a tuned choice of each cascade controller: each flies the other one
 _SOURCE_ONLY = ("tuned", "tuned, the other drogue-command source")
@@ -276,7 +280,8 @@ def main():
               "(`drogue_rate_weight = 1`, the paper; the tuned weight is in the tuned file). "
               "BHOSM and FLC also with each earlier departure reverted as in the paper's-world tables above "
               "(ADRC, which shares only the eq-12 arm with them, with the arm's two rows), on the tuned gains "
-              "and without retuning (a departure the tuning was fitted to can look better than it is). "
+              "and without retuning (a departure the tuning was fitted to can look better than it is); "
+              "the observers' 10 substeps, which the realistic scenarios no longer fly, are added back instead. "
               "'calm p-p': the aileron's peak to peak over the metrics window of one `" + REAL_CALM + "` run "
               "with the variant (the calm-air target asked of BHOSM: 0.5 deg). "
               "'surface rate': the mean over the runs of the aileron's and elevator's total variation "
@@ -304,7 +309,8 @@ def main():
               "Each variant against the tuned set on the same seeds (sign test, p < 0.05): 'worse' where the "
               "variant's R_max is worse in some case and better in none, and so on; 'calm' where it raises the "
               "calm-air aileron peak to peak by a quarter or more. A departure the tuned set flies stays only "
-              "where reverting it is worse.", ""]
+              "where reverting it is worse; one removed from the realistic world (a row starting with '+') "
+              "comes back only where adding it is better and costs no calm air.", ""]
     for k, variants in REAL_CONTROLLERS.items():
         c0 = calm[(REAL_CALM, k, REAL_VARIANTS[0][0])][1]
         for lab, _ in variants[1:]:
@@ -317,7 +323,11 @@ def main():
             helps = any(b > w and p < 0.05 for w, b, p in v)
             cv = calm[(REAL_CALM, k, lab)][1]
             calm_worse = not cv <= 1.25 * c0
-            if hurts and not helps:
+            if lab.startswith("tuned, +"):  # a departure removed from the realistic world, added back
+                word = ("adding it back makes it better: restore it" if helps and not hurts and not calm_worse
+                        else "adding it back makes it worse: stays removed" if hurts and not helps
+                        else "adding it back is not shown to help: stays removed")
+            elif hurts and not helps:
                 word = "worse than the tuned set"
             elif helps and not hurts and calm_worse:
                 word = "better in turbulence, worse in calm air (a trade)"
