@@ -143,6 +143,12 @@ def _tuned_controller(world: str, c: str):
     return load_scenario(name).model_dump(exclude_unset=True)["controller"]
 
 
+def _tuned_arm_tau(c: str) -> float | None:
+    """The eq-12 probe-arm time constant [s] of controller c's realistic tuned set, or None."""
+    ctrl = _tuned_controller("realistic", c)
+    return None if ctrl is None else ctrl.get("gains", {}).get("probe_arm_tau_s")
+
+
 def compare_tuned(runs: int, workers: int, still_paper) -> dict:
     """Section 9: each controller's tuned set on held-out seeds (campaign seed 2026) in every
     scenario of its world, and in calm air."""
@@ -337,8 +343,9 @@ def targets_section(cmp: dict) -> list[str]:
           "in the paper's world (`docs/REALISTIC-LIMITS.md`'s last table), where the paper-world set docks "
           "most. What limits docking in case 2 for gains tuned for it alone, without the calm-air term, is "
           "`docs/LIMITS-RETUNED.md`'s question. The two-stage tuning starts stage 2 from stage 1's gains, so "
-          "a gain can end up to 16 times from the scenario's value (x1/4 to x4 in each stage; BHOSM's eq-12 "
-          "time constant 9.8 s from 2 s), the same for every controller."]
+          "a gain can end up to 16 times from the scenario's value (x1/4 to x4 in each stage"
+          + (f"; BHOSM's eq-12 time constant {tau:.1f} s from 2 s" if (tau := _tuned_arm_tau("bhosm")) else "")
+          + "), the same for every controller."]
     ref = cmp.get(("paper", "case2-moderate", "bhosm"))
 
     def bhosm_below(c):
@@ -702,7 +709,9 @@ def main():
         "inside, bandwidth 40 rad/s): the discrete sign otherwise chatters by 1.1 Gamma h per step, "
         "and that chatter, amplified into mu*, drove a 5 Hz roll limit cycle. Gamma2 is raised "
         "from 0.008 to 0.2 because vertical gusts change F2 faster than 1.1 Gamma2 on this "
-        "aircraft.",
+        "aircraft. The realistic scenarios (`*-real`) run the observers once per controller step, "
+        "as the paper does: on the realistic tuned sets the substeps were no help (docs/ABLATIONS.md, "
+        "realistic verdicts), so they were removed there and those sets tuned again without them.",
         "- **Gains.** H3 = 4 (Table 1: 3) for a slightly faster attitude loop, and the BHOSM "
         "super-twisting constant L = 1.5 (Table 1: 1); all other loop, observer and TD gains are "
         "Table 1's, except Gamma2 and r1 above.",
