@@ -59,10 +59,13 @@ def test_realistic_scenario_with_every_option_off_reproduces_the_reference(case,
     assert world_of(real) == "realistic"
     # the realistic scenarios keep two hose substeps and the wake every step where the paper's
     # take one and every 3rd (numerical choices, measured per world in docs/PERFORMANCE.md, not
-    # realism options): fly the paper's
-    paper = load_scenario(case).timing
+    # realism options), and run the observers once per controller step where the paper's world
+    # substeps them (docs/ABLATIONS.md, realistic verdicts): fly the paper's
+    paper_scn = load_scenario(case)
+    paper = paper_scn.timing
     off = real.with_updates(**REALISM_OFF, timing={"hose_substeps": paper.hose_substeps,
                                                    "wake_every_steps": paper.wake_every_steps})
+    off = off.with_updates(controller={"gains": {"observer_substeps": paper_scn.controller.gains.observer_substeps}})
     assert world_of(off) == "paper"
     ref = np.load(REF / f"{case}-{controller}.npz")
     ds = aardock.simulate(off, controller)
