@@ -452,3 +452,44 @@ def test_ctrl_c_on_a_local_campaign_prints_one_line_and_keeps_the_finished_runs(
     err = "".join(lines)
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
     assert err.strip().splitlines()[-1].startswith("error: interrupted: the finished runs are kept")
+
+
+# ---- --controller-from: each controller its own tuned set -------------------------------------
+
+@pytest.fixture(scope="module")
+def short_real():
+    return load_scenario("case1-light-real").with_updates(
+        timing={"duration_s": 6.0, "track_start_s": 3.0, "metrics_start_s": 3.0})
+
+
+def test_controller_from_flies_each_controllers_tuned_set_as_the_reproduction_does(short_real, tmp_path):
+    """Each row equals the run built independently, as docs/REPRODUCTION.md section 9 builds it
+    (the tuned file's [controller] merged over the scenario's, with one BLAS thread as the
+    campaign's workers run), and differs from the run with the scenario's own gains: the campaign
+    does fly the tuned sets. Its reruns with logs give the table's metrics bitwise, LQR's too."""
+    from aardock.campaign import draw_run, load_dispersions, rerun_with_logs, settled_hose
+    from aardock.io.results import metrics_of
+    from aardock.parallel import one_blas_thread
+    from aardock.sim import build, simulate
+
+    pattern = "case2-moderate-real-{controller}-tuned"
+    out = run_campaign(short_real, 1, ("bhosm", "lqr"), workers=1, out_dir=tmp_path / "c", seed=3,
+                       progress=False, controller_from=pattern)
+    df = read_table(tmp_path / "c")
+    with one_blas_thread():
+        hose = settled_hose(short_real)
+        for kind in ("bhosm", "lqr"):
+            tuned = load_scenario(pattern.format(controller=kind)).model_dump(exclude_unset=True)["controller"]
+            for gains, same in ((tuned, True), ({}, False)):
+                scn, _ = draw_run(short_real.with_updates(controller=gains), load_dispersions(None), 3, 0)
+                m = metrics_of(simulate(scn, kind, setup=build(scn, hose_state=hose), log=False))
+                got = float(df[df["controller"] == kind]["R_max_m"].iloc[0])
+                assert (got == float(m["R_max_m"])) is same, (kind, gains == {}, got, m["R_max_m"])
+    reruns = rerun_with_logs(tmp_path / "c", worst=1)
+    assert {r["controller"] for r in reruns} == {"bhosm", "lqr"} and all(r["identical"] for r in reruns), reruns
+    md = (tmp_path / "c" / "summary.md").read_text()
+    assert "case2-moderate-real-bhosm-tuned, case2-moderate-real-lqr-tuned" in md
+    assert out["controllers"]["bhosm"]["runs"] == 1
+    # the campaign without it is another campaign: resuming into the folder is refused
+    with pytest.raises(ValueError, match="--controller-from differ"):
+        run_campaign(short_real, 1, ("bhosm", "lqr"), workers=1, out_dir=tmp_path / "c", seed=3, progress=False)

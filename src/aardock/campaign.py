@@ -293,6 +293,41 @@ def draw_run(base: Scenario, disp: Dispersions, campaign_seed: int, k: int) -> t
     return base.with_updates(**updates), drawn
 
 
+CONTROLLER_SLOT = "{controller}"
+
+
+def controller_scenarios(base: Scenario, controllers, controller_from: str | None) -> dict[str, Scenario]:
+    """The scenario each controller flies: ``base`` itself, or with ``controller_from`` (a scenario
+    name or .toml path in which ``{controller}`` stands for the controller's name, e.g.
+    ``case2-moderate-real-{controller}-tuned``) base's [controller] table with that scenario's
+    (its base chain resolved) merged over it, as docs/REPRODUCTION.md section 9 flies each tuned
+    set in every scenario of its world. Each such scenario must name that controller (a tuned
+    file does): flying another controller's gains is refused. One-line ValueError naming
+    --controller-from."""
+    if controller_from is None:
+        return {k: base for k in controllers}
+    if not isinstance(controller_from, str) or not controller_from.strip():
+        raise ValueError(f"--controller-from {controller_from!r}: give a scenario name or .toml path, with "
+                         f"{CONTROLLER_SLOT} for the controller's name, e.g. "
+                         f"case2-moderate-real-{CONTROLLER_SLOT}-tuned")
+    if CONTROLLER_SLOT not in controller_from and len(controllers) > 1:
+        raise ValueError(f"--controller-from {controller_from!r} has no {CONTROLLER_SLOT}: with several controllers "
+                         f"each needs its own, e.g. case2-moderate-real-{CONTROLLER_SLOT}-tuned")
+    out = {}
+    for kind in controllers:
+        ref = controller_from.replace(CONTROLLER_SLOT, kind)
+        try:
+            other = load_scenario(ref)
+        except ValueError as exc:
+            raise ValueError(f"--controller-from {controller_from!r} for {kind}: {exc}") from None
+        if other.controller.kind != kind:
+            raise ValueError(f"--controller-from {controller_from!r}: {ref} holds gains for {other.controller.kind}, "
+                             f"not {kind}")
+        section = other.model_dump(exclude_unset=True).get("controller", {})
+        out[kind] = base.with_updates(controller=section)
+    return out
+
+
 def _row(k, kind, drawn, metrics, status: str | None = None):
     """One table row; status is completed | diverged | failed (failed: an exception, not an outcome)."""
     row = {"run_id": k, "controller": kind, **drawn}
@@ -317,15 +352,17 @@ def _failed_row(k, kind, drawn, what: str, exc: BaseException):
 
 
 def run_batch(base_json: str, disp_json: str, campaign_seed: int, jobs: list[tuple[int, str]],
-              hose_state=None, mode: str = "track") -> list[dict]:
+              hose_state=None, mode: str = "track", by_controller: dict[str, str] | None = None) -> list[dict]:
     """Run a batch of (run_id, controller) jobs in one worker and return their rows; a run that
     raises is a row with status ``failed`` and the exception as its reason. In a dock campaign
     (``mode = "dock"``) each row also holds the run's docking outcome columns
-    (:data:`DOCK_MODE_DOC`); a failed run's are empty."""
+    (:data:`DOCK_MODE_DOC`); a failed run's are empty. by_controller: the scenario (JSON) a
+    controller flies instead of the base (``controller_scenarios``)."""
     from .io.results import metrics_of
     from .sim import build, simulate
 
     base = Scenario.model_validate_json(base_json)
+    own = {k: Scenario.model_validate_json(j) for k, j in (by_controller or {}).items()}
     disp = Dispersions.model_validate_json(disp_json)
     dock = mode == "dock"
     if dock:
@@ -334,7 +371,7 @@ def run_batch(base_json: str, disp_json: str, campaign_seed: int, jobs: list[tup
     for k, kind in jobs:
         drawn = {}
         try:
-            scn, drawn = draw_run(base, disp, campaign_seed, k)
+            scn, drawn = draw_run(own.get(kind, base), disp, campaign_seed, k)
             setup = build(scn, hose_state=hose_state)
             res = simulate(scn, kind, setup=setup, log=False)  # metrics accumulated in the loop, no log
             row = _row(k, kind, drawn, metrics_of(res))
@@ -358,8 +395,6 @@ def rerun_with_logs(out_dir: str | Path, run_ids=None, worst: int | None = 10, c
     entry says whether they do (``identical``) and where the netCDF file is.
     """
     from .io.paths import output_dir
-    from .io.results import metrics_of, write_result
-    from .sim import build, simulate
 
     out_dir = Path(out_dir)
     mpath = out_dir / "campaign.json"
@@ -367,6 +402,7 @@ def rerun_with_logs(out_dir: str | Path, run_ids=None, worst: int | None = 10, c
         raise ValueError(f"{out_dir} holds no campaign (no campaign.json)")
     manifest = json.loads(mpath.read_text())
     base = Scenario.model_validate(manifest["scenario"])
+    own = {k: Scenario.model_validate(s) for k, s in manifest.get("controller_from", {}).get("scenarios", {}).items()}
     disp = Dispersions.model_validate(manifest["dispersions"])
     seed = int(manifest["seed"])
     df = read_table(out_dir)
@@ -381,23 +417,33 @@ def rerun_with_logs(out_dir: str | Path, run_ids=None, worst: int | None = 10, c
         for k in ctrl:
             sub = done[done["controller"] == k].sort_values(["R_max_m", "run_id"], ascending=[False, True])
             run_ids += [(k, int(r)) for r in sub["run_id"].head(worst)]
-    hose_state = settled_hose(base)
     logs = output_dir(out_dir / "logs", "logs folder")
     out = []
-    for kind, k in run_ids:
-        row = df[(df["controller"] == kind) & (df["run_id"] == k)]
-        if not len(row):
-            raise ValueError(f"run {k} of controller {kind!r} is not in the table of {out_dir}")
-        scn, _ = draw_run(base, disp, seed, k)
-        scn = scn.with_updates(name=f"{base.name}-run{k}")
-        res = simulate(scn, kind, setup=build(scn, hose_state=hose_state))
-        m = metrics_of(res)
-        same = all((float(m[c]) == float(row[c].iloc[0])) or (math.isnan(float(m[c])) and
-                   math.isnan(float(row[c].iloc[0]))) for c in METRIC_COLUMNS)
-        path = write_result(res, logs, m, overwrite=force)
-        out.append({"controller": kind, "run_id": k, "R_max_m": float(m["R_max_m"]), "identical": same,
-                    "path": str(path)})
+    # as the campaign ran them (one BLAS thread): a Riccati solve (LQR) rounds otherwise
+    with one_blas_thread():
+        hose_state = settled_hose(base)
+        for kind, k in run_ids:
+            out.append(_rerun_one(df, out_dir, base, own, disp, seed, hose_state, logs, kind, k, force))
     return out
+
+
+def _rerun_one(df, out_dir, base, own, disp, seed, hose_state, logs, kind, k, force) -> dict:
+    """One rerun of rerun_with_logs: the run drawn again, its log written, its metrics checked."""
+    from .io.results import metrics_of, write_result
+    from .sim import build, simulate
+
+    row = df[(df["controller"] == kind) & (df["run_id"] == k)]
+    if not len(row):
+        raise ValueError(f"run {k} of controller {kind!r} is not in the table of {out_dir}")
+    scn, _ = draw_run(own.get(kind, base), disp, seed, k)
+    scn = scn.with_updates(name=f"{base.name}-run{k}")
+    res = simulate(scn, kind, setup=build(scn, hose_state=hose_state))
+    m = metrics_of(res)
+    same = all((float(m[c]) == float(row[c].iloc[0])) or (math.isnan(float(m[c])) and
+               math.isnan(float(row[c].iloc[0]))) for c in METRIC_COLUMNS)
+    path = write_result(res, logs, m, overwrite=force)
+    return {"controller": kind, "run_id": k, "R_max_m": float(m["R_max_m"]), "identical": same,
+            "path": str(path)}
 
 
 def settled_hose(scn: Scenario):
@@ -757,17 +803,17 @@ def _clear_campaign(out_dir: Path) -> None:
             p.unlink()
 
 
-def _warm_up(base: Scenario, controllers) -> object:
+def _warm_up(base: Scenario, controllers, own: dict | None = None) -> object:
     """Fly a 2-s run of each controller in this process (so that the numba cache is written, or
-    read, once, before any worker compiles) and return the settled hose the runs share."""
+    read, once, before any worker compiles) and return the settled hose the runs share (own: the
+    scenario a controller flies instead of base; only its [controller] differs, not the hose)."""
     from .sim import simulate
 
     dt = base.timing.dt_s
     n = max(4, round(2.0 / dt))  # about 2 s, a whole number of steps
-    short = base.with_updates(timing={"duration_s": n * dt, "track_start_s": n * dt / 2,
-                                      "metrics_start_s": n * dt / 2})
+    timing = {"duration_s": n * dt, "track_start_s": n * dt / 2, "metrics_start_s": n * dt / 2}
     for kind in controllers:
-        simulate(short, kind, log_controller=False)
+        simulate((own or {}).get(kind, base).with_updates(timing=timing), kind, log_controller=False)
     return settled_hose(base)
 
 
@@ -840,7 +886,7 @@ class _QuietOnInterrupt:
 
 
 def _fly(base, disp, todo, controllers, workers, scheduler, scheduler_timeout_s, seed, batch, mode, out_dir,
-         already, progress) -> None:
+         already, progress, own=None) -> None:
     """Fly the runs of todo on the cluster, writing each batch's rows as a table part.
 
     The warm-up runs in a thread while the cluster starts: starting it is mostly waiting for the
@@ -853,7 +899,7 @@ def _fly(base, disp, todo, controllers, workers, scheduler, scheduler_timeout_s,
 
     def warm():
         try:
-            box["hose"] = _warm_up(base, controllers)
+            box["hose"] = _warm_up(base, controllers, own)
         except BaseException as exc:  # noqa: BLE001 - re-raised in the calling thread below
             box["error"] = exc
 
@@ -870,7 +916,8 @@ def _fly(base, disp, todo, controllers, workers, scheduler, scheduler_timeout_s,
         from dask.distributed import as_completed
 
         bj, dj = base.model_dump_json(), disp.model_dump_json()
-        futs = {client.submit(run_batch, bj, dj, seed, b, hose_state, mode, pure=False): b
+        oj = {k: s.model_dump_json() for k, s in own.items()} if own else None
+        futs = {client.submit(run_batch, bj, dj, seed, b, hose_state, mode, oj, pure=False): b
                 for b in batches}
         bar = _Progress(len(todo), already, progress)
         n_done = 0
@@ -904,7 +951,7 @@ def run_campaign(scenario: str | Scenario, runs: int, controllers=("bhosm", "flc
                  out_dir: str | Path = "campaign", seed: int = 0, batch: int = 10,
                  progress: bool = True, scheduler_timeout_s: float = 5.0,
                  max_runs_this_call: int | None = None, *, force: bool = False,
-                 command: str | None = None, mode: str = "track") -> dict:
+                 command: str | None = None, mode: str = "track", controller_from: str | None = None) -> dict:
     """Run (or resume) a campaign; returns the summary. See the module docstring.
 
     Everything is checked before the first run (ValueError, one line per problem). force: the
@@ -913,6 +960,8 @@ def run_campaign(scenario: str | Scenario, runs: int, controllers=("bhosm", "flc
     controller; ``failed`` > 0 means some runs raised and are retried by the same call again.
     mode: "track" (the paper's tracking task, success R <= R0) or "dock" (the docking event,
     :data:`DOCK_MODE_DOC`: success is a capture within the scenario's docking.attempts).
+    controller_from: each controller flies the [controller] table of this scenario, ``{controller}``
+    replaced by its name (``controller_scenarios``), e.g. every tuned set in one campaign.
     """
     if mode not in MODES:
         raise ValueError(f"--mode {mode!r}: give one of {', '.join(MODES)}")
@@ -937,6 +986,7 @@ def run_campaign(scenario: str | Scenario, runs: int, controllers=("bhosm", "flc
 
         base, _ = docking_scenario(base)
     check_flight_condition(base)
+    own = controller_scenarios(base, controllers, controller_from) if controller_from is not None else {}
     disp = load_dispersions(dispersions)
     check_dispersions(base, disp, f"dispersions file {dispersions}" if dispersions else "dispersions")
     if scheduler is not None:
@@ -946,13 +996,16 @@ def run_campaign(scenario: str | Scenario, runs: int, controllers=("bhosm", "flc
                 "dispersions": json.loads(disp.model_dump_json()), "seed": seed}
     if mode != "track":  # a track campaign's manifest is what it always was (old folders resume)
         manifest["mode"] = mode
+    if own:  # so is one without --controller-from
+        manifest["controller_from"] = {"pattern": controller_from,
+                                       "scenarios": {k: json.loads(s.model_dump_json()) for k, s in own.items()}}
     manifest = json.dumps(manifest, sort_keys=True)
     mpath = inside(out_dir, "campaign.json")
     if mpath.is_file() and mpath.read_text() != manifest:
         if not force:
-            raise ValueError(f"{out_dir} holds a different campaign (scenario, dispersions, seed or mode "
-                             "differ): resume only with the same command, choose another --out, or pass "
-                             "--force to replace it")
+            raise ValueError(f"{out_dir} holds a different campaign (scenario, dispersions, seed, mode or "
+                             "--controller-from differ): resume only with the same command, choose another --out, "
+                             "or pass --force to replace it")
         _clear_campaign(out_dir)
     elif not mpath.is_file() and (out_dir / "table").is_dir() and any((out_dir / "table").glob("part-*")):
         if not force:
@@ -975,13 +1028,16 @@ def run_campaign(scenario: str | Scenario, runs: int, controllers=("bhosm", "flc
     if todo:
         with one_blas_thread():
             _fly(base, disp, todo, controllers, workers, scheduler, scheduler_timeout_s, seed, batch, mode,
-                 out_dir, already, progress)
+                 out_dir, already, progress, own)
     df = read_table(out_dir)
     sel, note = select_runs(df, runs, controllers)
+    gains = (f"each controller flies the [controller] table of {controller_from} ({CONTROLLER_SLOT} its name: "
+             + ", ".join(controller_from.replace(CONTROLLER_SLOT, k) for k in controllers)
+             + ") over the scenario's") if own else None
     if mode == "dock":
         return _finish_dock(base, df, sel, note, out_dir, runs=runs, controllers=controllers, seed=seed,
                             command=command, dispersions=dispersions, new_runs=len(todo),
-                            elapsed_s=time.perf_counter() - t_start)
+                            elapsed_s=time.perf_counter() - t_start, gains=gains)
     summary = summarize(df, runs=runs, controllers=controllers)
     from .io.paths import atomic_write
 
@@ -990,7 +1046,7 @@ def run_campaign(scenario: str | Scenario, runs: int, controllers=("bhosm", "flc
     from .analysis.report import campaign_summary_md
 
     md = campaign_summary_md(base, summary, runs=runs, seed=seed, command=command,
-                             dispersions=str(dispersions) if dispersions else None, table_note=note)
+                             dispersions=str(dispersions) if dispersions else None, table_note=note, gains=gains)
     _write_text(inside(out_dir, "summary.md"), md)
     return {"scenario": base.name, "runs_per_controller": runs, "seed": seed,
             "new_runs": len(todo), "elapsed_s": time.perf_counter() - t_start,
@@ -1111,7 +1167,8 @@ def miss_figure(sel: pd.DataFrame, path: Path, capture_radius_m: float, canopy_r
 
 def dock_summary_md(scn: Scenario, summary: dict, *, runs: int, seed: int, command: str | None = None,
                     dispersions: str | None = None, table_note: str | None = None,
-                    capture_radius_m: float = math.nan, canopy_radius_m: float = math.nan) -> str:
+                    capture_radius_m: float = math.nan, canopy_radius_m: float = math.nan,
+                    gains: str | None = None) -> str:
     """Markdown summary (summary.md) of a dock campaign: the mode, version, command, world, seed, and
     per controller the capture rates with their Wilson 95 % intervals and the miss distribution."""
     from .analysis.report import _f, _header
@@ -1126,6 +1183,8 @@ def dock_summary_md(scn: Scenario, summary: dict, *, runs: int, seed: int, comma
         f"{d.abort_radius_m:g} m; capture radius {capture_radius_m:.4g} m, canopy radius {canopy_radius_m:.4g} m",
         f"- runs: 0..{runs - 1} of each controller ({runs} per controller)"
         + (f"; dispersions: {dispersions}" if dispersions else "; no dispersions (seeds only)")]
+    if gains:
+        lines[-1:-1] = [f"- gains: {gains}"]
     lines += ["| controller | evaluated (1) | captured (1) | capture rate (1) | Wilson 95 % (1) "
               "| first-attempt rate (1) | Wilson 95 % (1) | miss median (m) | miss p95 (m) "
               "| time to capture median (s) | peak tension max (N) "
@@ -1151,7 +1210,7 @@ def dock_summary_md(scn: Scenario, summary: dict, *, runs: int, seed: int, comma
 
 
 def _finish_dock(base: Scenario, df, sel, note, out_dir: Path, *, runs, controllers, seed, command, dispersions,
-                 new_runs, elapsed_s) -> dict:
+                 new_runs, elapsed_s, gains=None) -> dict:
     """table.csv, miss_scatter.png and summary.md of a dock campaign, and its summary."""
     from .hose.lumped import load_hose
     from .io.paths import atomic_write
@@ -1165,7 +1224,7 @@ def _finish_dock(base: Scenario, df, sel, note, out_dir: Path, *, runs, controll
                       f"{base.name}: radial miss at the coupling plane, every contact")
     md = dock_summary_md(base, summary, runs=runs, seed=seed, command=command,
                          dispersions=str(dispersions) if dispersions else None, table_note=note,
-                         capture_radius_m=cap_r, canopy_radius_m=can_r)
+                         capture_radius_m=cap_r, canopy_radius_m=can_r, gains=gains)
     _write_text(inside(out_dir, "summary.md"), md)
     return {"scenario": base.name, "mode": "dock", "world": world_of(base), "runs_per_controller": runs,
             "seed": seed, "attempts": base.docking.attempts, "capture_radius_m": cap_r, "canopy_radius_m": can_r,

@@ -555,7 +555,7 @@ def cmd_campaign(args) -> int:
     out = run_campaign(args.scenario, args.runs, kinds, args.workers, args.scheduler,
                        args.dispersions, args.out, args.seed, batch=args.batch, progress=not args.quiet,
                        scheduler_timeout_s=args.scheduler_timeout_s, force=args.force,
-                       command=args.command_line, mode=args.mode)
+                       command=args.command_line, mode=args.mode, controller_from=args.controller_from)
     if args.mode == "dock":
         return _campaign_dock_done(out, args)
 
@@ -573,7 +573,8 @@ def cmd_campaign(args) -> int:
                   f"identical to the table): {r['path']}")
         if o["table_holds_more"]:
             print(f"  the table holds more than these runs: {o['table_holds_more']} (not in this summary)")
-        _untuned_note(args.scenario, list(o["controllers"]), sys.stdout)
+        if args.controller_from is None:
+            _untuned_note(args.scenario, list(o["controllers"]), sys.stdout)
 
     if args.logs_of_worst:
         from .campaign import rerun_with_logs
@@ -610,7 +611,8 @@ def _campaign_dock_done(out, args) -> int:
                   f"{s['failed']}" + (f", not done {s['missing']}" if s["missing"] else ""))
         if o["table_holds_more"]:
             print(f"  the table holds more than these runs: {o['table_holds_more']} (not in this summary)")
-        _untuned_note(args.scenario, list(o["controllers"]), sys.stdout)
+        if args.controller_from is None:
+            _untuned_note(args.scenario, list(o["controllers"]), sys.stdout)
 
     return _campaign_exit(out, args, human)
 
@@ -853,7 +855,9 @@ def build_parser() -> argparse.ArgumentParser:
              "Exit code 1 when some runs failed (exceptions, not divergences: rerun to retry them), 2 on a "
              "bad argument.",
              ["aardock campaign case2-moderate --runs 1000 --workers 2 --out camp/ --json",
-              "aardock campaign case1-light --runs 50 --controllers bhosm --out camp1/ --quiet"])
+              "aardock campaign case1-light --runs 50 --controllers bhosm --out camp1/ --quiet",
+              "aardock campaign case1-light-real --runs 100 --controllers bhosm,flc,lqr,adrc "
+              "--controller-from 'case2-moderate-real-{controller}-tuned' --seed 7 --out camp-tuned/"])
     m.add_argument("scenario", help="scenario: a shipped name or a .toml file, e.g. case2-moderate")
     m.add_argument("--runs", type=_int_type(1, 10_000_000), required=True,
                    help="runs per controller, 1 to 10,000,000, e.g. --runs 200")
@@ -879,6 +883,11 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--logs-of-worst", type=_int_type(0, 1000), default=0,
                    help="afterwards, re-run the N worst runs of each controller (by R_max) with full logs into "
                         "OUT/logs/ (their metrics must equal the table's), e.g. --logs-of-worst 10")
+    m.add_argument("--controller-from", default=None, metavar="SCENARIO",
+                   help="each controller flies the [controller] table of this scenario (name or .toml path), "
+                   "{controller} replaced by its name, merged over SCENARIO's, as docs/REPRODUCTION.md flies "
+                   "the tuned sets; it must name that controller, e.g. "
+                   "--controller-from case2-moderate-real-{controller}-tuned")
     m.add_argument("--mode", choices=["track", "dock"], default="track",
                    help="track: the paper's tracking task, success R <= R0 (default); dock: the docking event "
                    "(enabled if the scenario has it off), success = captured within docking.attempts, capture "

@@ -161,15 +161,18 @@ def campaign_footer(summary: dict, table_note: str | None) -> list[str]:
 
 def campaign_summary_md(scn, summary: dict, *, runs: int, seed: int, command: str | None = None,
                         world: str | None = None, dispersions: str | None = None,
-                        table_note: str | None = None) -> str:
+                        table_note: str | None = None, gains: str | None = None) -> str:
     """Markdown summary (summary.md of ``aardock campaign``): version, command line, world, the
     campaign seed, per controller the success rate (R <= R0 over the whole window, not diverged,
     over the runs that did not fail) with its Wilson 95 % interval, R_max median and 95th
-    percentile, divergences and failed runs apart, and what the table holds beyond these runs."""
+    percentile, divergences and failed runs apart, and what the table holds beyond these runs.
+    gains: where each controller's gains come from, when not from the scenario (a bullet)."""
     lines = _header(f"{scn.name}: Monte-Carlo docking campaign", scn, command, world,
                     f"campaign seed: {seed} (run k draws from SeedSequence([seed, k]))")
     lines[-1:-1] = [f"- runs: 0..{runs - 1} of each controller ({runs} per controller)"
                     + (f"; dispersions: {dispersions}" if dispersions else "; no dispersions (seeds only)")]
+    if gains:
+        lines[-1:-1] = [f"- gains: {gains}"]
     lines += ["| controller | runs (1) | evaluated (1) | successes (1) | success rate (1) | Wilson 95 % (1) | "
               "R_max median (m) | R_max p95 (m) | diverged (1) | failed (1) | missing (1) |",
               "|---|---|---|---|---|---|---|---|---|---|---|"]
