@@ -488,8 +488,45 @@ def test_controller_from_flies_each_controllers_tuned_set_as_the_reproduction_do
     reruns = rerun_with_logs(tmp_path / "c", worst=1)
     assert {r["controller"] for r in reruns} == {"bhosm", "lqr"} and all(r["identical"] for r in reruns), reruns
     md = (tmp_path / "c" / "summary.md").read_text()
-    assert "case2-moderate-real-bhosm-tuned, case2-moderate-real-lqr-tuned" in md
+    assert ("bhosm flies the [controller] table of case2-moderate-real-bhosm-tuned; lqr flies the [controller] "
+            "table of case2-moderate-real-lqr-tuned") in md
     assert out["controllers"]["bhosm"]["runs"] == 1
     # the campaign without it is another campaign: resuming into the folder is refused
     with pytest.raises(ValueError, match="--controller-from differ"):
         run_campaign(short_real, 1, ("bhosm", "lqr"), workers=1, out_dir=tmp_path / "c", seed=3, progress=False)
+
+
+def test_controller_from_resumes_with_fewer_controllers_and_refuses_changed_gains(short_real, tmp_path):
+    out = tmp_path / "c"
+    alt = tmp_path / "alt-bhosm.toml"
+    alt.write_text('base = "case2-moderate-real-bhosm-tuned"\nname = "alt"\n[controller.gains]\nH1 = 0.9\n')
+    kw = dict(workers=1, out_dir=out, seed=3, progress=False)
+    run_campaign(short_real, 1, ("bhosm", "lqr"), controller_from="case2-moderate-real-{controller}-tuned", **kw)
+    # one controller fewer resumes
+    again = run_campaign(short_real, 1, ("lqr",), controller_from="case2-moderate-real-{controller}-tuned", **kw)
+    assert again["new_runs"] == 0
+    with pytest.raises(ValueError, match="holds runs of bhosm with other gains"):
+        run_campaign(short_real, 1, ("bhosm",), controller_from=str(tmp_path / "alt-{controller}.toml"), **kw)
+    replaced = run_campaign(short_real, 1, ("bhosm",), controller_from=str(tmp_path / "alt-{controller}.toml"),
+                            force=True, **kw)
+    assert replaced["new_runs"] == 1 and len(read_table(out)) == 1
+
+
+def test_controller_from_says_the_world_flown_and_refuses_mixed_worlds(short, tmp_path):
+    (tmp_path / "lqr.toml").write_text('base = "case2-moderate-real-lqr-tuned"\nname = "l"\n')
+    (tmp_path / "flc.toml").write_text('base = "case2-moderate-flc-tuned"\nname = "f"\n')
+    with pytest.raises(ValueError, match=r"different worlds \(lqr: realistic, flc: paper\)"):
+        run_campaign(short, 1, ("lqr", "flc"), workers=1, out_dir=tmp_path / "mixed", seed=1, progress=False,
+                     controller_from=str(tmp_path / "{controller}.toml"))
+    # a set that cannot fly there (the realistic BHOSM set takes the drogue's rate from the navigation
+    # filter, which the paper's world does not run): one line naming the file
+    with pytest.raises(ValueError, match="case2-moderate-real-bhosm-tuned cannot fly in case1-light") as err:
+        run_campaign(short, 1, ("bhosm",), workers=1, out_dir=tmp_path / "mixed", seed=1, progress=False,
+                     controller_from="case2-moderate-real-{controller}-tuned")
+    assert "\n" not in str(err.value)
+    assert not (tmp_path / "mixed").exists()
+    # a paper-world scenario flown with a realistic tuned set (its 50 Hz rate and delay) is realistic
+    out = run_campaign(short, 1, ("lqr",), workers=1, out_dir=tmp_path / "c", seed=1, progress=False,
+                       controller_from="case2-moderate-real-{controller}-tuned")
+    assert out["controller_from"] == {"lqr": "case2-moderate-real-lqr-tuned"}
+    assert "- world: realistic" in (tmp_path / "c" / "summary.md").read_text()

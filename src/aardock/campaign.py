@@ -296,35 +296,50 @@ def draw_run(base: Scenario, disp: Dispersions, campaign_seed: int, k: int) -> t
 CONTROLLER_SLOT = "{controller}"
 
 
-def controller_scenarios(base: Scenario, controllers, controller_from: str | None) -> dict[str, Scenario]:
+def controller_scenarios(base: Scenario, controllers, controller_from: str | Path | None) -> dict[str, Scenario]:
     """The scenario each controller flies: ``base`` itself, or with ``controller_from`` (a scenario
     name or .toml path in which ``{controller}`` stands for the controller's name, e.g.
     ``case2-moderate-real-{controller}-tuned``) base's [controller] table with that scenario's
     (its base chain resolved) merged over it, as docs/REPRODUCTION.md section 9 flies each tuned
-    set in every scenario of its world. Each such scenario must name that controller (a tuned
-    file does): flying another controller's gains is refused. One-line ValueError naming
-    --controller-from."""
+    set in every scenario of its world: the named table wins over base's own [controller] keys.
+    Each named scenario must name that controller (``controller.kind``, as a tuned file does), and
+    all the flown scenarios must be of one world (aardock.io.results.world_of: a realistic
+    [controller], its rate or delay, makes a paper-world base realistic). One-line ValueError
+    naming --controller-from."""
+    from .io.results import world_of
+
     if controller_from is None:
         return {k: base for k in controllers}
-    if not isinstance(controller_from, str) or not controller_from.strip():
-        raise ValueError(f"--controller-from {controller_from!r}: give a scenario name or .toml path, with "
-                         f"{CONTROLLER_SLOT} for the controller's name, e.g. "
-                         f"case2-moderate-real-{CONTROLLER_SLOT}-tuned")
-    if CONTROLLER_SLOT not in controller_from and len(controllers) > 1:
-        raise ValueError(f"--controller-from {controller_from!r} has no {CONTROLLER_SLOT}: with several controllers "
-                         f"each needs its own, e.g. case2-moderate-real-{CONTROLLER_SLOT}-tuned")
+    pattern = str(controller_from) if isinstance(controller_from, Path) else controller_from
+    example = f"e.g. case2-moderate-real-{CONTROLLER_SLOT}-tuned"
+    if not isinstance(pattern, str) or not pattern.strip():
+        raise ValueError(f"--controller-from {pattern!r}: give a scenario name or .toml path, with "
+                         f"{CONTROLLER_SLOT} for the controller's name, {example}")
+    if CONTROLLER_SLOT not in pattern and len(controllers) > 1:
+        stray = " (did you mean {controller}?)" if re.search(r"\{[^}]*\}", pattern) else ""
+        raise ValueError(f"--controller-from {pattern!r} has no {CONTROLLER_SLOT}{stray}: with several controllers "
+                         f"each needs its own, {example}")
     out = {}
     for kind in controllers:
-        ref = controller_from.replace(CONTROLLER_SLOT, kind)
+        ref = pattern.replace(CONTROLLER_SLOT, kind)
         try:
             other = load_scenario(ref)
         except ValueError as exc:
-            raise ValueError(f"--controller-from {controller_from!r} for {kind}: {exc}") from None
+            raise ValueError(f"--controller-from {pattern!r} for {kind}: {exc}") from None
         if other.controller.kind != kind:
-            raise ValueError(f"--controller-from {controller_from!r}: {ref} holds gains for {other.controller.kind}, "
-                             f"not {kind}")
+            raise ValueError(f"--controller-from {pattern!r}: {ref} holds gains for {other.controller.kind}, "
+                             f"not {kind} (its controller.kind)")
         section = other.model_dump(exclude_unset=True).get("controller", {})
-        out[kind] = base.with_updates(controller=section)
+        try:
+            out[kind] = base.with_updates(controller=section)
+        except ValueError as exc:
+            why = " ".join(str(exc).split())  # one line
+            raise ValueError(f"--controller-from {pattern!r}: the [controller] of {ref} cannot fly in {base.name}: "
+                             f"{why}") from None
+    worlds = {k: world_of(s) for k, s in out.items()}
+    if len(set(worlds.values())) > 1:
+        raise ValueError(f"--controller-from {pattern!r}: the controllers would fly in different worlds ("
+                         + ", ".join(f"{k}: {w}" for k, w in worlds.items()) + "); one campaign is one world")
     return out
 
 
@@ -390,9 +405,11 @@ def rerun_with_logs(out_dir: str | Path, run_ids=None, worst: int | None = 10, c
     """Re-run chosen runs of a finished campaign with full logs, into ``<out_dir>/logs/``.
 
     run_ids: [(controller, run_id), ...]; or the ``worst`` runs of each controller by R_max
-    (completed and diverged runs). Each rerun draws the same scenario (campaign seed, run id)
-    with the same settled hose, so its metrics must equal the table's bitwise; every returned
-    entry says whether they do (``identical``) and where the netCDF file is.
+    (completed and diverged runs). Each rerun draws the same scenario (campaign seed, run id; in a
+    --controller-from campaign the controller's own, from CONTROLLER_FROM) with the same settled
+    hose and, as the workers ran it, one BLAS thread, so its metrics must equal the table's
+    bitwise; every returned entry says whether they do (``identical``) and where the netCDF file
+    is.
     """
     from .io.paths import output_dir
 
@@ -402,7 +419,9 @@ def rerun_with_logs(out_dir: str | Path, run_ids=None, worst: int | None = 10, c
         raise ValueError(f"{out_dir} holds no campaign (no campaign.json)")
     manifest = json.loads(mpath.read_text())
     base = Scenario.model_validate(manifest["scenario"])
-    own = {k: Scenario.model_validate(s) for k, s in manifest.get("controller_from", {}).get("scenarios", {}).items()}
+    cpath = out_dir / CONTROLLER_FROM
+    own = ({k: Scenario.model_validate(s) for k, s in json.loads(cpath.read_text()).items()}
+           if manifest.get("controller_from") and cpath.is_file() else {})
     disp = Dispersions.model_validate(manifest["dispersions"])
     seed = int(manifest["seed"])
     df = read_table(out_dir)
@@ -793,7 +812,7 @@ class _Progress:
 def _clear_campaign(out_dir: Path) -> None:
     """Remove the files of the campaign held in out_dir (its manifest, table parts and the files
     made from them); nothing else."""
-    for name in ("campaign.json", "table.csv", "rmax_cdf.png", "miss_scatter.png", "summary.md"):
+    for name in ("campaign.json", CONTROLLER_FROM, "table.csv", "rmax_cdf.png", "miss_scatter.png", "summary.md"):
         p = out_dir / name
         if p.is_file():
             p.unlink()
@@ -946,12 +965,33 @@ def _fly(base, disp, todo, controllers, workers, scheduler, scheduler_timeout_s,
             quiet.restore()
 
 
+CONTROLLER_FROM = "controller_from.json"  # in a campaign folder: the scenario each controller flies
+
+
+def _flown_scenarios(out_dir: Path, own: dict, controller_from, force: bool) -> dict:
+    """What CONTROLLER_FROM will hold: the scenarios (JSON) the controllers of a --controller-from
+    campaign fly, those of earlier calls kept, so that a call with fewer or more controllers
+    resumes; a controller whose scenario changed since (another tuned set, however spelled) is
+    refused unless ``force``, which replaces the campaign."""
+    path = out_dir / CONTROLLER_FROM
+    kept = json.loads(path.read_text()) if own and path.is_file() else {}
+    new = {k: json.loads(s.model_dump_json()) for k, s in own.items()}
+    changed = sorted(k for k in new if k in kept and kept[k] != new[k])
+    if changed:
+        if not force:
+            raise ValueError(f"{out_dir} holds runs of {', '.join(changed)} with other gains than --controller-from "
+                             f"{controller_from} gives now: choose another --out, or pass --force to replace them")
+        _clear_campaign(out_dir)
+        kept = {}
+    return {**kept, **new}
+
+
 def run_campaign(scenario: str | Scenario, runs: int, controllers=("bhosm", "flc"), workers: int = 2,
                  scheduler: str | None = None, dispersions: str | Path | None = None,
                  out_dir: str | Path = "campaign", seed: int = 0, batch: int = 10,
                  progress: bool = True, scheduler_timeout_s: float = 5.0,
                  max_runs_this_call: int | None = None, *, force: bool = False,
-                 command: str | None = None, mode: str = "track", controller_from: str | None = None) -> dict:
+                 command: str | None = None, mode: str = "track", controller_from: str | Path | None = None) -> dict:
     """Run (or resume) a campaign; returns the summary. See the module docstring.
 
     Everything is checked before the first run (ValueError, one line per problem). force: the
@@ -989,6 +1029,9 @@ def run_campaign(scenario: str | Scenario, runs: int, controllers=("bhosm", "flc
     own = controller_scenarios(base, controllers, controller_from) if controller_from is not None else {}
     disp = load_dispersions(dispersions)
     check_dispersions(base, disp, f"dispersions file {dispersions}" if dispersions else "dispersions")
+    for kind, scn in own.items():
+        check_dispersions(scn, disp, f"dispersions file {dispersions} ({kind}'s scenario)" if dispersions
+                          else "dispersions")
     if scheduler is not None:
         probe_scheduler(scheduler, scheduler_timeout_s)  # before anything is written
     out_dir = output_dir(out_dir, "--out")
@@ -996,23 +1039,25 @@ def run_campaign(scenario: str | Scenario, runs: int, controllers=("bhosm", "flc
                 "dispersions": json.loads(disp.model_dump_json()), "seed": seed}
     if mode != "track":  # a track campaign's manifest is what it always was (old folders resume)
         manifest["mode"] = mode
-    if own:  # so is one without --controller-from
-        manifest["controller_from"] = {"pattern": controller_from,
-                                       "scenarios": {k: json.loads(s.model_dump_json()) for k, s in own.items()}}
+    if own:  # so is one without --controller-from; what each controller flies is in CONTROLLER_FROM
+        manifest["controller_from"] = True
     manifest = json.dumps(manifest, sort_keys=True)
     mpath = inside(out_dir, "campaign.json")
     if mpath.is_file() and mpath.read_text() != manifest:
         if not force:
-            raise ValueError(f"{out_dir} holds a different campaign (scenario, dispersions, seed, mode or "
-                             "--controller-from differ): resume only with the same command, choose another --out, "
-                             "or pass --force to replace it")
+            raise ValueError(f"{out_dir} holds a different campaign (scenario, dispersions, seed, mode or the use "
+                             "of --controller-from differ): resume only with the same command, choose another "
+                             "--out, or pass --force to replace it")
         _clear_campaign(out_dir)
     elif not mpath.is_file() and (out_dir / "table").is_dir() and any((out_dir / "table").glob("part-*")):
         if not force:
             raise ValueError(f"{out_dir}/table holds runs but no campaign.json: choose another --out, or pass "
                              "--force to replace them")
         _clear_campaign(out_dir)
+    flown = _flown_scenarios(out_dir, own, controller_from, force)
     _write_text(mpath, manifest)
+    if own:
+        _write_text(inside(out_dir, CONTROLLER_FROM), json.dumps(flown, sort_keys=True))
     done = read_table(out_dir)
     ok_rows = done[done["status"] != "failed"] if len(done) else done
     have = set(zip(ok_rows["controller"], ok_rows["run_id"], strict=False)) if len(ok_rows) else set()
@@ -1031,13 +1076,16 @@ def run_campaign(scenario: str | Scenario, runs: int, controllers=("bhosm", "flc
                  out_dir, already, progress, own)
     df = read_table(out_dir)
     sel, note = select_runs(df, runs, controllers)
-    gains = (f"each controller flies the [controller] table of {controller_from} ({CONTROLLER_SLOT} its name: "
-             + ", ".join(controller_from.replace(CONTROLLER_SLOT, k) for k in controllers)
-             + ") over the scenario's") if own else None
+    sources = {k: str(controller_from).replace(CONTROLLER_SLOT, k) for k in own}
+    gains = ("; ".join(f"{k} flies the [controller] table of {ref}" for k, ref in sources.items())
+             + " (--controller-from: merged over the scenario's)") if own else None
+    # the world the controllers fly (a realistic [controller] makes a paper-world scenario realistic)
+    shown = own[controllers[0]] if own else base
     if mode == "dock":
-        return _finish_dock(base, df, sel, note, out_dir, runs=runs, controllers=controllers, seed=seed,
-                            command=command, dispersions=dispersions, new_runs=len(todo),
-                            elapsed_s=time.perf_counter() - t_start, gains=gains)
+        out = _finish_dock(shown, df, sel, note, out_dir, runs=runs, controllers=controllers, seed=seed,
+                           command=command, dispersions=dispersions, new_runs=len(todo),
+                           elapsed_s=time.perf_counter() - t_start, gains=gains)
+        return {**out, "controller_from": sources} if own else out
     summary = summarize(df, runs=runs, controllers=controllers)
     from .io.paths import atomic_write
 
@@ -1045,10 +1093,11 @@ def run_campaign(scenario: str | Scenario, runs: int, controllers=("bhosm", "flc
     cdf_figure(sel, inside(out_dir, "rmax_cdf.png"))
     from .analysis.report import campaign_summary_md
 
-    md = campaign_summary_md(base, summary, runs=runs, seed=seed, command=command,
+    md = campaign_summary_md(shown, summary, runs=runs, seed=seed, command=command,
                              dispersions=str(dispersions) if dispersions else None, table_note=note, gains=gains)
     _write_text(inside(out_dir, "summary.md"), md)
-    return {"scenario": base.name, "runs_per_controller": runs, "seed": seed,
+    return {"scenario": base.name, **({"controller_from": sources} if own else {}), "runs_per_controller": runs,
+            "seed": seed,
             "new_runs": len(todo), "elapsed_s": time.perf_counter() - t_start,
             "controllers": summary, "failed": sum(s["failed"] for s in summary.values()),
             "missing": sum(s["missing"] for s in summary.values()), "table_holds_more": note,

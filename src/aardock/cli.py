@@ -299,15 +299,16 @@ _REALISTIC_BASES = ("case1-light-real", "case2-moderate-real", "case1-light-mil-
                     "still-air-real")
 
 
-def _untuned_note(scenario, kinds, stream=None) -> None:
+def _untuned_note(scenario, kinds, stream=None, campaign: bool = False) -> None:
     """On stderr (or ``stream``), once the input has been checked: a shipped realistic base
     scenario flies its own gains, which were not tuned for that world (each controller's tuned set
     is case2-moderate-real-<controller>-tuned)."""
     if str(scenario) in _REALISTIC_BASES:
         names = ", ".join(f"case2-moderate-real-{k}-tuned" for k in kinds)
+        how = ("--controller-from 'case2-moderate-real-{controller}-tuned' flies each controller's" if campaign
+               else "fly one in another scenario with controller_from, see README")
         print(f"note: {scenario} flies the scenario's own gains, not tuned for the realistic world; the tuned "
-              f"sets are {names} (fly one in another scenario with controller_from, see README)",
-              file=stream or sys.stderr)
+              f"sets are {names} ({how})", file=stream or sys.stderr)
 
 
 def cmd_run(args) -> int:
@@ -573,8 +574,10 @@ def cmd_campaign(args) -> int:
                   f"identical to the table): {r['path']}")
         if o["table_holds_more"]:
             print(f"  the table holds more than these runs: {o['table_holds_more']} (not in this summary)")
+        for k, ref in o.get("controller_from", {}).items():
+            print(f"  {k}'s gains: the [controller] table of {ref}")
         if args.controller_from is None:
-            _untuned_note(args.scenario, list(o["controllers"]), sys.stdout)
+            _untuned_note(args.scenario, list(o["controllers"]), sys.stdout, campaign=True)
 
     if args.logs_of_worst:
         from .campaign import rerun_with_logs
@@ -612,7 +615,7 @@ def _campaign_dock_done(out, args) -> int:
         if o["table_holds_more"]:
             print(f"  the table holds more than these runs: {o['table_holds_more']} (not in this summary)")
         if args.controller_from is None:
-            _untuned_note(args.scenario, list(o["controllers"]), sys.stdout)
+            _untuned_note(args.scenario, list(o["controllers"]), sys.stdout, campaign=True)
 
     return _campaign_exit(out, args, human)
 
@@ -883,11 +886,13 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--logs-of-worst", type=_int_type(0, 1000), default=0,
                    help="afterwards, re-run the N worst runs of each controller (by R_max) with full logs into "
                         "OUT/logs/ (their metrics must equal the table's), e.g. --logs-of-worst 10")
-    m.add_argument("--controller-from", default=None, metavar="SCENARIO",
-                   help="each controller flies the [controller] table of this scenario (name or .toml path), "
-                   "{controller} replaced by its name, merged over SCENARIO's, as docs/REPRODUCTION.md flies "
-                   "the tuned sets; it must name that controller, e.g. "
-                   "--controller-from case2-moderate-real-{controller}-tuned")
+    m.add_argument("--controller-from", default=None, metavar="PATTERN",
+                   help="give each controller its own gains: the [controller] table of the scenario PATTERN names "
+                   "(a shipped name or a .toml path, {controller} replaced by the controller's name), merged over "
+                   "the campaign scenario's, whose own [controller] keys it overrides, as docs/REPRODUCTION.md "
+                   "flies the tuned sets; each named scenario must have that controller as its controller.kind. "
+                   "A later call may add or drop controllers; one whose gains changed is refused without --force, "
+                   "e.g. --controller-from 'case2-moderate-real-{controller}-tuned'")
     m.add_argument("--mode", choices=["track", "dock"], default="track",
                    help="track: the paper's tracking task, success R <= R0 (default); dock: the docking event "
                    "(enabled if the scenario has it off), success = captured within docking.attempts, capture "
