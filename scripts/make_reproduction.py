@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import pickle
 import platform
 import time
 from pathlib import Path
@@ -70,8 +71,9 @@ def claims_section(cases, real_cases, claims, calm, paper_runs, real_runs) -> li
     L = ["## 7. The paper's claims in the paper's world and in the realistic world", "",
          "World **paper**: the idealised runs of sections 2-4 (ideal actuators and sensors, the "
          "paper's App. A aerodynamics, control every 20 ms step without delay). World "
-         "**realistic**: the `*-real` scenarios, the same cases (same gains: the controllers are "
-         "not retuned here) with rate-limited servos and engine spool lags "
+         "**realistic**: the `*-real` scenarios, the same cases (same gains, but for the observers "
+         "run once per controller step, section 6: the controllers are not retuned here) with "
+         "rate-limited servos and engine spool lags "
          "(`data/actuators/servo-stevens-lewis.toml`), the cited sensor suite "
          "(`data/sensors/realistic-receiver.toml`: noise, bias, bias walk, lags, latency, update "
          "rates; the wind is estimated from the sensors), Roskam's alpha-dot and speed "
@@ -333,17 +335,27 @@ def targets_section(cmp: dict) -> list[str]:
         if best <= 0.01 * min(s["runs"] for s in cells):
             L.append(f"- `{sname}`: no controller docks more than {best} of {cells[0]['runs']} runs, so the "
                      "comparison there has no power: it says that none of them docks, not which law is better.")
-    L += ["", "With the sets tuned before the objective counted the rudder (the previous version of this "
-          "section, same held-out runs), LQR led `case2-moderate-real` (0.686 against BHOSM's 0.036) and "
+    now = {s: get(s, "bhosm") for s in ("case1-light-real", "case2-moderate-real", "case1-light-mil-real")}
+    calm_now = cmp.get(("realistic", "calm", "bhosm"), {}).get("aileron_pp_deg")
+    now_text = (", ".join(f"`{s}` {v['successes']}/{v['runs']}" for s, v in now.items() if v is not None)
+                + (f", calm-air aileron {calm_now:.2f} deg" if calm_now is not None else ""))
+    L += ["", "With the sets tuned before the objective counted the rudder (two versions of this section ago, "
+          "same held-out runs), LQR led `case2-moderate-real` (0.686 against BHOSM's 0.036) and "
           "`case1-light-mil-real` (0.818 against 0.124), with its calm-air rudder at the servo's 120 deg/s rate "
           "limit (16.19 deg peak to peak, 48.1 deg/s rms; `docs/RUDDER-ACTIVITY.md` traces it to the relative "
           "navigation's noise in LQR's probe-error feedback). Counting the rudder in the activity and calm-air "
-          "terms took both leads and that rudder. The objective now has every controller trade docking in the "
-          "moderate cases for calm air and quiet surfaces: the realistic BHOSM set docks no case-2 run even "
-          "in the paper's world (`docs/REALISTIC-LIMITS.md`'s last table), where the paper-world set docks "
-          "most. What limits docking in case 2 for gains tuned for it alone, without the calm-air term, is "
-          "`docs/LIMITS-RETUNED.md`'s question. The two-stage tuning starts stage 2 from stage 1's gains, so "
-          "a gain can end up to 16 times from the scenario's value (x1/4 to x4 in each stage"
+          "terms took both leads and that rudder. The sets of the previous version were tuned with the "
+          "super-twisting observers substepped 10 times per step in the realistic world as well; on them "
+          "`docs/ABLATIONS.md` found the substeps no help, so the realistic scenarios now run the observers once "
+          "per controller step, as the paper does, and BHOSM and FLC were tuned again. BHOSM's set then docked "
+          "`case1-light-real` 485/500, `case2-moderate-real` 0/500 and `case1-light-mil-real` 1/500 with a "
+          "calm-air aileron of 1.73 deg; the set tuned without the substeps: " + now_text + " (FLC: 457, 0 and 0 "
+          "of 500 then, at 1.76 deg). The objective trades docking in the moderate cases against calm air and "
+          "quiet surfaces by the same weights for every controller: `docs/CALM-TRADEOFF.md` tunes BHOSM again "
+          "with the calm-air weight from 0 to 3, and `docs/LIMITS-RETUNED.md` tunes case 2 alone, without the "
+          "calm-air term, with the sensors or the actuators made ideal. The two-stage tuning starts stage 2 "
+          "from stage 1's gains, so a gain can end up to 16 times from the scenario's value (x1/4 to x4 in each "
+          "stage"
           + (f"; BHOSM's eq-12 time constant {tau:.1f} s from 2 s" if (tau := _tuned_arm_tau("bhosm")) else "")
           + "), the same for every controller."]
     ref = cmp.get(("paper", "case2-moderate", "bhosm"))
@@ -377,8 +389,9 @@ def targets_section(cmp: dict) -> list[str]:
              "and further, through sideslip as well as bank, where BHOSM's cascade turns only through bank "
              "(beta_k* = 0, the paper's), behind the roll loop; BHOSM tuned with sideslip pointing docks more "
              "case-2 runs there, far fewer than LQR." if bhosm_below("lqr") else "")
-          + " Some of these studies were measured on the tuned sets shipped before the objective counted the "
-          "rudder and eq 12's probe-arm time constant was free, and each of those says so at its top: what it "
+          + " Some of these studies were measured on earlier tuned sets (before the objective counted the "
+          "rudder, or before the realistic world ran the observers once per step), and each of those says so "
+          "at its top: what it "
           "measures is what those sets did, and its script's --write measures it again with the sets judged "
           "above."
           + (f" In the paper's world, with every actuator, sensor and delay ideal, the tuned BHOSM docks "
@@ -533,11 +546,40 @@ def main():
                     help="runs per controller and docking scenario of section 10")
     ap.add_argument("--compare-runs", type=int, default=500,
                     help="held-out runs per controller and scenario of section 9")
+    ap.add_argument("--reuse-runs", action="store_true",
+                    help="render the text from the runs the last call kept under build/reproduction/, if the "
+                    "package's files and these options are the same as then (to fix only the text)")
     a = ap.parse_args()
+    key = _runs_key(a)
+    kept = ROOT / "build" / "reproduction" / "runs.pkl"
+    if a.reuse_runs:
+        saved = pickle.loads(kept.read_bytes()) if kept.is_file() else {}
+        if saved.get("key") != key:
+            raise SystemExit(f"no runs kept for this package and these options at {kept}: run without --reuse-runs")
+        render(a, saved["results"], reused=True)
+        return
+    results = compute(a)
+    kept.parent.mkdir(parents=True, exist_ok=True)
+    kept.write_bytes(pickle.dumps({"key": key, "results": results}))
+    render(a, results, reused=False)
 
-    from aardock import __version__
+
+def _runs_key(a) -> str:
+    """What the runs depend on: every file of the package (code and data) and the run counts."""
+    import hashlib
+
+    h = hashlib.sha256(repr((a.campaign_runs, a.claims_runs, a.dock_runs, a.compare_runs)).encode())
+    src = ROOT / "src" / "aardock"
+    for f in sorted(src.rglob("*")):
+        if f.is_file() and f.suffix in (".py", ".toml"):
+            h.update(str(f.relative_to(src)).encode())
+            h.update(f.read_bytes())
+    return h.hexdigest()
+
+
+def compute(a) -> dict:
+    """Every run behind the document (and its figures, written here)."""
     from aardock.analysis.plots import comparison_figures
-    from aardock.analysis.report import paper_case
     from aardock.campaign import run_campaign
     from aardock.io.results import metrics_of
     from aardock.io.scenario import load_scenario
@@ -581,10 +623,25 @@ def main():
     comparison = compare_tuned(a.compare_runs, a.workers, still_paper)
     docking = docking_campaigns(a.dock_runs, a.workers)
     elapsed = time.perf_counter() - t_start
+    return dict(drogue=drogue, tuned=tuned, paper_gains=paper_gains, camp=camp, mil=mil, claims=claims, calm=calm,
+                ablation=ablation, comparison=comparison, docking=docking, elapsed=elapsed)
 
+
+def render(a, r: dict, reused: bool) -> None:
+    """docs/REPRODUCTION.md from the runs (``compute``)."""
+    from aardock import __version__
+    from aardock.analysis.report import paper_case
+    from aardock.io.scenario import load_scenario
+
+    drogue, tuned, paper_gains, camp, mil = r["drogue"], r["tuned"], r["paper_gains"], r["camp"], r["mil"]
+    claims, calm, ablation, comparison, docking = r["claims"], r["calm"], r["ablation"], r["comparison"], r["docking"]
+    elapsed = r["elapsed"]
+    cases = ["case1-light", "case2-moderate"]
+    real_cases = ["case1-light-real", "case2-moderate-real", "case1-light-mil-real", "case2-moderate-mil-real"]
+    how = " (this text re-rendered from those runs, kept)" if reused else ""
     L = ["# Reproduction of Su et al. (2018) with aardock", "",
          f"Generated by `scripts/make_reproduction.py` (aardock {__version__}, Python "
-         f"{platform.python_version()}) from real runs in {elapsed:.0f} s. Do not edit by hand.", "",
+         f"{platform.python_version()}) from real runs in {elapsed:.0f} s{how}. Do not edit by hand.", "",
          "Paper: Z. Su, H. Wang, N. Li, Y. Yu, J. Wu, *Exact docking flight controller for "
          "autonomous aerial refueling with back-stepping based high order sliding mode*, MSSP 101 "
          "(2018) 338-360. Paper numbers are read off its figures and Table 1 "
@@ -734,7 +791,7 @@ def main():
     L += docking_section(docking, a.dock_runs)
     out = ROOT / "docs" / "REPRODUCTION.md"
     out.write_text("\n".join(L) + "\n")
-    print(f"wrote {out} in {elapsed:.0f} s")
+    print(f"wrote {out}" + ("" if reused else f" in {elapsed:.0f} s"))
 
 
 if __name__ == "__main__":
