@@ -66,7 +66,7 @@ def targets_met(cells: dict, calm_own_deg: float) -> list[str]:
 def main():
     from aardock.io.scenario import load_scenario
     from aardock.parallel import process_pool
-    from aardock.tuning import VALIDATION_SEED_OFFSET, W_CALM, _updates, tuning_key
+    from aardock.tuning import ACTIVITY_SURFACES, VALIDATION_SEED_OFFSET, W_CALM, _updates, tuning_key
 
     ap = argparse.ArgumentParser()
     study_arguments(ap)
@@ -74,6 +74,8 @@ def main():
     ap.add_argument("--weights", default="0.1,0.3,1,3", help="comma-separated calm-air weights of stage 2")
     a = ap.parse_args()
     weights = [float(w) for w in a.weights.split(",")]
+    if any(not 0 <= w <= 100 for w in weights):
+        raise SystemExit(f"--weights {a.weights}: each weight must be in [0, 100]")
     check_held_out(a, EVAL_SEED, max(a.eval_runs, a.calm_runs))
     t0 = time.perf_counter()
     kw = dict(train_runs=a.train_runs, train_seed=TRAIN_SEED, workers=a.workers, progress=False,
@@ -90,13 +92,16 @@ def main():
         got = json.loads(stage2.read_text()) if stage2.is_file() and not a.retune else {}
         if first is None or first.get("key") != key or got.get("stage1") != first["params"]:
             # --retune tunes stage 1 again once, for the first weight; the others reuse it
-            first, r = two_stages(SCENARIO, "bhosm", a.budget, CALM, kw, cached, a.retune and i == 0, calm_weight=w)
+            # weight 0: stage 2 without the calm-air term (the tuner takes no zero weight)
+            first, r = two_stages(SCENARIO, "bhosm", a.budget, CALM if w > 0 else None, kw, cached,
+                                  a.retune and i == 0, calm_weight=w if w > 0 else None)
             got = {"stage1": first["params"], **{k: r[k] for k in ("params", "objective", "start", "validation")}}
             stage2.write_text(json.dumps(got))
         r = got
         print(f"weight {w:g}: stage 1 J {first['objective']['J']:.4f}; stage 2 J {r['start']['J']:.4f} -> "
               f"{r['objective']['J']:.4f} ({time.perf_counter() - t0:.0f} s)", flush=True)
-        sets.append((f"tuned with weight {w:g}", w, {"kind": "bhosm", **_updates(r["params"])}, r))
+        label = f"tuned with weight {w:g}" + (" (no calm-air term)" if w == 0 else "")
+        sets.append((label, w, {"kind": "bhosm", **_updates(r["params"])}, r))
     rows = []
     with process_pool(a.workers) as pool:
         for label, w, ctrl, r in sets:
@@ -116,8 +121,9 @@ def main():
              f"0..{a.train_runs - 1} of campaign seed {TRAIN_SEED} in {SCENARIO} and {', '.join(ALSO)}, the "
              f"{a.validate_top} best trials flown on runs 0..{a.validate_runs - 1} of seed "
              f"{TRAIN_SEED + VALIDATION_SEED_OFFSET}, stage 2 with the calm-air term on {CALM}) with only the "
-             "weight of the calm-air term changed in stage 2: J gains weight x mean(calm aileron peak to peak) / "
-             f"0.5 deg; the shipped weight is {W_CALM:g}. The first row is the shipped set as its file has it. "
+             "weight of the calm-air term changed in stage 2: J gains weight x the calm-air peak to peak, summed "
+             f"over the {', '.join(ACTIVITY_SURFACES)}, / 0.5 deg (weight 0: stage 2 without the term); the "
+             f"shipped weight is {W_CALM:g}. The first row is the shipped set as its file has it. "
              f"Held-out: runs 0..{a.eval_runs - 1} of campaign seed {EVAL_SEED} per case (success: R <= {R0} m "
              "over the metrics window, no divergence, Wilson 95 %; a diverged run counts as infinite R_max). "
              f"Calm air: the aileron's peak to peak over the metrics window (30-100 s) of `{CALM}`'s own run (the "
