@@ -33,3 +33,23 @@ def test_campaign_cli_writes_logs_of_the_worst_runs(tmp_path, short_light, capsy
     text = capsys.readouterr().out
     assert "full log of bhosm run" in text and "identical to the table" in text
     assert len(list((tmp_path / "c" / "logs").glob("*.nc"))) == 1
+
+
+def test_the_same_command_with_logs_again_asks_for_force_before_any_rerun(tmp_path, short_light, capsys):
+    """The logs exist after the first call: the second says so in one line naming --force, before
+    it flies a rerun (the campaign itself resumes: no new runs); with --force it writes them again."""
+    from aardock.cli import main
+
+    f = tmp_path / "short.toml"
+    f.write_text(short_light.to_toml())
+    argv = ["campaign", str(f), "--runs", "2", "--workers", "1", "--controllers", "bhosm", "--out",
+            str(tmp_path / "c"), "--quiet", "--logs-of-worst", "1"]
+    assert main(argv) == 0
+    log = next((tmp_path / "c" / "logs").glob("*.nc"))
+    before = log.stat().st_mtime_ns
+    capsys.readouterr()
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: ") and "\n" not in err and "exists" in err and "--force" in err, err
+    assert log.stat().st_mtime_ns == before
+    assert main([*argv, "--force"]) == 0

@@ -436,26 +436,33 @@ def rerun_with_logs(out_dir: str | Path, run_ids=None, worst: int | None = 10, c
         for k in ctrl:
             sub = done[done["controller"] == k].sort_values(["R_max_m", "run_id"], ascending=[False, True])
             run_ids += [(k, int(r)) for r in sub["run_id"].head(worst)]
+    from .io.paths import refuse_existing
+    from .io.results import result_path
+
     logs = output_dir(out_dir / "logs", "logs folder")
+    drawn = []
+    for kind, k in run_ids:
+        if not len(df[(df["controller"] == kind) & (df["run_id"] == k)]):
+            raise ValueError(f"run {k} of controller {kind!r} is not in the table of {out_dir}")
+        scn, _ = draw_run(own.get(kind, base), disp, seed, k)
+        drawn.append((kind, k, scn.with_updates(name=f"{base.name}-run{k}")))
+    # every log this call would write, before any rerun (the option the command line knows)
+    refuse_existing([result_path(logs, s.name, kind, s.flows.seed) for kind, _, s in drawn], force)
     out = []
     # as the campaign ran them (one BLAS thread): a Riccati solve (LQR) rounds otherwise
     with one_blas_thread():
         hose_state = settled_hose(base)
-        for kind, k in run_ids:
-            out.append(_rerun_one(df, out_dir, base, own, disp, seed, hose_state, logs, kind, k, force))
+        for kind, k, scn in drawn:
+            out.append(_rerun_one(df, scn, hose_state, logs, kind, k, force))
     return out
 
 
-def _rerun_one(df, out_dir, base, own, disp, seed, hose_state, logs, kind, k, force) -> dict:
-    """One rerun of rerun_with_logs: the run drawn again, its log written, its metrics checked."""
+def _rerun_one(df, scn, hose_state, logs, kind, k, force) -> dict:
+    """One rerun of rerun_with_logs: the run flown again, its log written, its metrics checked."""
     from .io.results import metrics_of, write_result
     from .sim import build, simulate
 
     row = df[(df["controller"] == kind) & (df["run_id"] == k)]
-    if not len(row):
-        raise ValueError(f"run {k} of controller {kind!r} is not in the table of {out_dir}")
-    scn, _ = draw_run(own.get(kind, base), disp, seed, k)
-    scn = scn.with_updates(name=f"{base.name}-run{k}")
     res = simulate(scn, kind, setup=build(scn, hose_state=hose_state))
     m = metrics_of(res)
     same = all((float(m[c]) == float(row[c].iloc[0])) or (math.isnan(float(m[c])) and
