@@ -158,6 +158,9 @@ def test_missing_or_invalid_base_is_a_clear_error(tmp_path):
     p = _w(tmp_path / "b.toml", 'base = "case7"\n')
     with pytest.raises(ValueError, match="unknown scenario 'case7'"):
         load_scenario(str(p))
+    (tmp_path / "dir.toml").mkdir()
+    with pytest.raises(ValueError, match="dir.toml is a folder, not a file"):
+        load_scenario(str(tmp_path / "dir.toml"))
     _w(tmp_path / "bad.toml", '[flows]\nturbulense = "light"\n')
     p = _w(tmp_path / "c.toml", 'base = "bad.toml"\n')
     with pytest.raises(ValueError, match=r"(?s)base of .*flows\.turbulense: unknown key"):

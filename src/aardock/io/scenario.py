@@ -555,7 +555,8 @@ def _locate(name_or_path: str | Path, relative_to: Path | None = None) -> tuple[
             p = relative_to / p
         if not is_file(p):
             where = f" (relative to {relative_to})" if relative_to is not None and not Path(s).is_absolute() else ""
-            raise ValueError(f"scenario file {s}{where} does not exist")
+            what = "is a folder, not a file" if p.is_dir() else "does not exist"
+            raise ValueError(f"scenario file {s}{where} {what}")
         return p.resolve(), str(name_or_path)
     if s not in scenario_names():
         if s.endswith(".nc"):
