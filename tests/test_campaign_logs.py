@@ -53,3 +53,11 @@ def test_the_same_command_with_logs_again_asks_for_force_before_any_rerun(tmp_pa
     assert err.startswith("error: ") and "\n" not in err and "exists" in err and "--force" in err, err
     assert log.stat().st_mtime_ns == before
     assert main([*argv, "--force"]) == 0
+
+
+def test_a_campaign_replaced_with_force_takes_its_logs_with_it(tmp_path, short_light):
+    out = tmp_path / "camp"
+    run_campaign(short_light, 1, ("flc",), workers=1, out_dir=out, seed=5, progress=False)
+    assert len(rerun_with_logs(out, worst=1)) == 1 and list((out / "logs").glob("*.nc"))
+    run_campaign(short_light, 1, ("flc",), workers=1, out_dir=out, seed=6, progress=False, force=True)
+    assert not list((out / "logs").glob("*.nc"))  # the other campaign's logs do not stay beside this one

@@ -817,8 +817,8 @@ class _Progress:
 
 
 def _clear_campaign(out_dir: Path) -> None:
-    """Remove the files of the campaign held in out_dir (its manifest, table parts and the files
-    made from them); nothing else."""
+    """Remove the files of the campaign held in out_dir (its manifest, table parts, the files
+    made from them and the logs of its reruns); nothing else."""
     for name in ("campaign.json", CONTROLLER_FROM, "table.csv", "rmax_cdf.png", "miss_scatter.png", "summary.md"):
         p = out_dir / name
         if p.is_file():
@@ -827,6 +827,11 @@ def _clear_campaign(out_dir: Path) -> None:
     if folder.is_dir():
         for p in list(folder.glob("part-*.parquet")) + list(folder.glob("part-*.parquet.tmp")):
             p.unlink()
+    logs = out_dir / "logs"
+    if logs.is_dir():
+        for p in logs.glob("*.nc"):
+            if p.is_file():
+                p.unlink()
 
 
 def _warm_up(base: Scenario, controllers, own: dict | None = None) -> object:
