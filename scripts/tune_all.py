@@ -91,7 +91,8 @@ def tuned_set_text(r: dict) -> str:
     o = r["objective"]
     from aardock.tuning import calm_pp_text
 
-    return (f"training J {o['J']:.4f} (S = {o['success_rate']:.3f}, calm p-p {calm_pp_text(o)} deg), validation J "
+    calm = f"calm p-p {calm_pp_text(o)} deg" if calm_pp_text(o) else "no calm-air term"
+    return (f"training J {o['J']:.4f} (S = {o['success_rate']:.3f}, {calm}), validation J "
             f"{validation_J(r):.4f}; "
             f"{gains_text(r['params'])}")
 
