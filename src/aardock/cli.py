@@ -305,7 +305,8 @@ def _untuned_note(scenario, kinds, stream=None, campaign: bool = False) -> None:
     is case2-moderate-real-<controller>-tuned)."""
     if str(scenario) in _REALISTIC_BASES:
         names = ", ".join(f"case2-moderate-real-{k}-tuned" for k in kinds)
-        how = ("--controller-from 'case2-moderate-real-{controller}-tuned' flies each controller's" if campaign
+        how = ("--controller-from 'case2-moderate-real-{controller}-tuned' flies each controller with its own"
+               if campaign
                else "fly one in another scenario with controller_from, see README")
         print(f"note: {scenario} flies the scenario's own gains, not tuned for the realistic world; the tuned "
               f"sets are {names} ({how})", file=stream or sys.stderr)
